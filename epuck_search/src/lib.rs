@@ -1,0 +1,1 @@
+//! epuck_search

@@ -1,0 +1,260 @@
+//! The e-puck's control interface: what a controller sees (an [`Observation`]) and what it
+//! commands (a [`VelocityCommand`]), plus the robot's geometry and drive limits.
+//!
+//! This is the ARGoS idea: a controller is written against these types only, so the same
+//! controller runs against the in-process simulator, the ROS 2 simulator node, or a real
+//! e-puck driver. Nothing here knows where the data comes from.
+
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// Number of IR proximity sensors on an e-puck (`ps0`..`ps7`).
+pub const PROXIMITY_SENSORS: usize = 8;
+
+/// Raw proximity readings, `ps0`..`ps7`, in the e-puck's sensor units (larger = closer).
+pub type ProximityReadings = [f64; PROXIMITY_SENSORS];
+
+/// Geometry and drive of an e-puck, from the Webots e-puck model. Every field is a default
+/// that a user can change (a different robot, a calibrated real e-puck).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EpuckGeometry {
+    /// Radius of the round body; robots collide as discs of this radius.
+    pub body_radius_m: f64,
+    /// Wheel radius (Webots model: 0.02 m; the e-puck docs say 20.5 mm).
+    pub wheel_radius_m: f64,
+    /// Distance between the two wheels.
+    pub axle_length_m: f64,
+    /// Wheel speed limit of the stepper motors (6.28 rad/s ≈ 0.126 m/s at the rim).
+    pub max_wheel_speed_rad_s: f64,
+    /// Mounting angle of `ps0`..`ps7`, relative to the heading, counter-clockwise positive
+    /// (so `ps0` at −15° is front-right and `ps7` at +15° front-left, as on the real robot).
+    pub proximity_angles_rad: ProximityReadings,
+    /// Distance of the IR emitters/receivers from the robot's centre.
+    pub proximity_mount_radius_m: f64,
+}
+
+impl Default for EpuckGeometry {
+    fn default() -> Self {
+        let deg = PI / 180.0;
+        Self {
+            body_radius_m: 0.037,
+            wheel_radius_m: 0.02,
+            axle_length_m: 0.052,
+            max_wheel_speed_rad_s: 6.28,
+            proximity_angles_rad: [
+                -15.0 * deg,
+                -45.0 * deg,
+                -90.0 * deg,
+                -150.0 * deg,
+                150.0 * deg,
+                90.0 * deg,
+                45.0 * deg,
+                15.0 * deg,
+            ],
+            proximity_mount_radius_m: 0.035,
+        }
+    }
+}
+
+/// Wheel angular speeds (rad/s), left and right.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WheelSpeeds {
+    pub left_rad_s: f64,
+    pub right_rad_s: f64,
+}
+
+impl EpuckGeometry {
+    /// Top forward speed, both wheels at their limit.
+    pub fn max_linear_speed_m_s(&self) -> f64 {
+        self.max_wheel_speed_rad_s * self.wheel_radius_m
+    }
+
+    /// Top turn rate in place, wheels at opposite limits.
+    pub fn max_angular_speed_rad_s(&self) -> f64 {
+        2.0 * self.max_wheel_speed_rad_s * self.wheel_radius_m / self.axle_length_m
+    }
+
+    /// Differential-drive inverse kinematics with saturation: when a wheel would exceed its
+    /// limit, both wheels are scaled down by the same factor, so the robot keeps the
+    /// commanded curvature and only goes slower. Non-finite commands give stopped wheels.
+    pub fn wheel_speeds(&self, cmd: VelocityCommand) -> WheelSpeeds {
+        if !cmd.linear_m_s.is_finite() || !cmd.angular_rad_s.is_finite() {
+            return WheelSpeeds {
+                left_rad_s: 0.0,
+                right_rad_s: 0.0,
+            };
+        }
+        let half_axle = 0.5 * self.axle_length_m;
+        let mut left = (cmd.linear_m_s - cmd.angular_rad_s * half_axle) / self.wheel_radius_m;
+        let mut right = (cmd.linear_m_s + cmd.angular_rad_s * half_axle) / self.wheel_radius_m;
+        let fastest = left.abs().max(right.abs());
+        if fastest > self.max_wheel_speed_rad_s {
+            let scale = self.max_wheel_speed_rad_s / fastest;
+            left *= scale;
+            right *= scale;
+        }
+        WheelSpeeds {
+            left_rad_s: left,
+            right_rad_s: right,
+        }
+    }
+
+    /// Forward kinematics: the body twist that the given wheel speeds produce.
+    pub fn twist(&self, wheels: WheelSpeeds) -> VelocityCommand {
+        let r = self.wheel_radius_m;
+        VelocityCommand {
+            linear_m_s: 0.5 * r * (wheels.left_rad_s + wheels.right_rad_s),
+            angular_rad_s: r * (wheels.right_rad_s - wheels.left_rad_s) / self.axle_length_m,
+        }
+    }
+}
+
+/// A velocity command, as carried by geometry_msgs/Twist (`linear.x`, `angular.z`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct VelocityCommand {
+    pub linear_m_s: f64,
+    /// Counter-clockwise positive.
+    pub angular_rad_s: f64,
+}
+
+impl VelocityCommand {
+    pub const STOP: Self = Self {
+        linear_m_s: 0.0,
+        angular_rad_s: 0.0,
+    };
+}
+
+/// A planar pose in the odometry frame.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Pose2 {
+    pub x_m: f64,
+    pub y_m: f64,
+    /// Counter-clockwise from the x axis.
+    pub heading_rad: f64,
+}
+
+/// One robot seen by the relative-localisation (range-and-bearing) board, with the emission
+/// intensity it last shared (§3: robots "continually share their current position and most
+/// recent perceived emission intensity").
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NeighbourReading {
+    pub range_m: f64,
+    /// Direction of the other robot relative to this robot's heading, counter-clockwise
+    /// positive, in (−π, π].
+    pub bearing_rad: f64,
+    /// The other robot's most recent perceived intensity.
+    pub intensity: f64,
+}
+
+/// The relative-localisation sensor. A controller asks it only when it needs it (when it
+/// chooses a new bearing), so a simulator can answer from a spatial index instead of
+/// computing every pair every step.
+pub trait NeighbourSensor {
+    /// Call `visit` once for every robot seen with `range_m <= max_range_m`.
+    fn for_each_within(&self, max_range_m: f64, visit: &mut dyn FnMut(NeighbourReading));
+}
+
+/// A list of readings (as received in a message) is a sensor too.
+impl NeighbourSensor for [NeighbourReading] {
+    fn for_each_within(&self, max_range_m: f64, visit: &mut dyn FnMut(NeighbourReading)) {
+        for reading in self {
+            if reading.range_m <= max_range_m {
+                visit(*reading);
+            }
+        }
+    }
+}
+
+/// Everything a controller sees at one control step.
+#[derive(Clone, Copy)]
+pub struct Observation<'a> {
+    /// Own pose from odometry.
+    pub pose: Pose2,
+    /// Own perceived emission intensity, sampled this control step.
+    pub intensity: f64,
+    /// IR proximity readings `ps0`..`ps7`.
+    pub proximity: ProximityReadings,
+    /// Robots seen by relative localisation.
+    pub neighbours: &'a dyn NeighbourSensor,
+}
+
+/// Wrap an angle to (−π, π].
+pub fn wrap_angle(angle_rad: f64) -> f64 {
+    let mut a = angle_rad % (2.0 * PI);
+    if a > PI {
+        a -= 2.0 * PI;
+    } else if a <= -PI {
+        a += 2.0 * PI;
+    }
+    a
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn saturation_scales_both_wheels_and_keeps_curvature() {
+        let g = EpuckGeometry::default();
+        let cmd = VelocityCommand {
+            linear_m_s: 1.0,
+            angular_rad_s: 2.0,
+        };
+        let w = g.wheel_speeds(cmd);
+        assert!((w.left_rad_s.abs().max(w.right_rad_s.abs()) - 6.28).abs() < 1e-12);
+        let t = g.twist(w);
+        assert!((t.angular_rad_s / t.linear_m_s - 2.0).abs() < 1e-9);
+        assert!(t.linear_m_s <= g.max_linear_speed_m_s() + 1e-12);
+    }
+
+    #[test]
+    fn unsaturated_command_round_trips() {
+        let g = EpuckGeometry::default();
+        let cmd = VelocityCommand {
+            linear_m_s: 0.05,
+            angular_rad_s: 0.3,
+        };
+        let t = g.twist(g.wheel_speeds(cmd));
+        assert!((t.linear_m_s - 0.05).abs() < 1e-12);
+        assert!((t.angular_rad_s - 0.3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn non_finite_command_stops() {
+        let g = EpuckGeometry::default();
+        let w = g.wheel_speeds(VelocityCommand {
+            linear_m_s: f64::NAN,
+            angular_rad_s: 0.0,
+        });
+        assert_eq!((w.left_rad_s, w.right_rad_s), (0.0, 0.0));
+    }
+
+    #[test]
+    fn wrap_angle_range() {
+        for k in -20..=20 {
+            let a = wrap_angle(k as f64 * 0.7);
+            assert!(a > -PI && a <= PI, "{a}");
+        }
+        assert!((wrap_angle(3.0 * PI) - PI).abs() < 1e-12);
+    }
+
+    #[test]
+    fn slice_sensor_filters_by_range() {
+        let readings = [
+            NeighbourReading {
+                range_m: 0.5,
+                bearing_rad: 0.0,
+                intensity: 1.0,
+            },
+            NeighbourReading {
+                range_m: 2.0,
+                bearing_rad: 0.0,
+                intensity: 2.0,
+            },
+        ];
+        let mut seen = vec![];
+        readings[..].for_each_within(1.0, &mut |r| seen.push(r.intensity));
+        assert_eq!(seen, vec![1.0]);
+    }
+}

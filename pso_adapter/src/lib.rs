@@ -1,0 +1,1 @@
+//! pso_adapter
