@@ -1,1 +1,31 @@
-//! epuck_sim
+//! `epuck_sim`: the world of the multi-robot search (Pugh & Martinoli, §4.1).
+//!
+//! A 4 m × 4 m walled arena, N e-pucks driven by velocity commands through saturated wheel
+//! speeds, IR proximity sensors, a relative-localisation board, and targets whose emission
+//! every robot perceives with background noise. The world is stepped by a caller (the
+//! in-process experiment driver or the ROS 2 simulator node) and is deterministic for a
+//! seed. It has no I/O and knows nothing of controllers or PSO.
+//!
+//! Modules: [`config`] (every number, with the paper's and Webots' defaults),
+//! [`scenario`] (targets per phase), [`world`] (the state and its step), [`broad_phase`]
+//! (which pairs of robots can touch or see each other).
+
+pub mod broad_phase;
+pub mod config;
+pub mod scenario;
+pub mod world;
+
+pub use config::WorldConfig;
+pub use scenario::{Scenario, ScenarioPhase};
+pub use world::{RobotView, Target, World};
+
+/// What the world rejects.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum SimError {
+    #[error("invalid world configuration: {0}")]
+    Config(String),
+    #[error("expected {expected} velocity commands (one per robot), got {got}")]
+    CommandCount { expected: usize, got: usize },
+    #[error("could not place {robots} robots without overlap in the arena after {attempts} attempts")]
+    Placement { robots: usize, attempts: usize },
+}

@@ -1,0 +1,147 @@
+//! Fixed (non-evolved) settings of the controller: speeds, control period, obstacle
+//! threshold, sensor layout.
+
+use epuck_interfaces::robot::{EpuckGeometry, PROXIMITY_SENSORS};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+use thiserror::Error;
+
+/// Why a [`ControllerConfig`] was rejected.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ConfigError {
+    #[error("{name} must be finite and > 0, got {value}")]
+    NotPositive { name: &'static str, value: f64 },
+    #[error("heading_tolerance_rad must be finite and in [0, π), got {0}")]
+    BadTolerance(f64),
+    #[error("{name} must be finite, got {value}")]
+    NotFinite { name: &'static str, value: f64 },
+}
+
+/// Controller settings that the paper does not adapt. Every field has a default derived from
+/// [`EpuckGeometry::default`] and the paper's 64 ms sampling period (§4.1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ControllerConfig {
+    /// Speed while stepping forward. Default: the e-puck's top speed (≈ 0.1256 m/s), so a step
+    /// takes as little of the 120 s evaluation as possible.
+    pub forward_speed_m_s: f64,
+    /// Turn-rate limit when turning in place (to a new bearing or away from an obstacle).
+    /// Default: the e-puck's top turn rate (≈ 4.83 rad/s).
+    pub turn_speed_rad_s: f64,
+    /// Control period the controller is stepped at (§4.1: sampling every 64 ms). Used to
+    /// size the last turn command so that a turn lands on the bearing without overshoot.
+    pub control_step_s: f64,
+    /// A turn is finished once `|bearing − heading|` is at most this.
+    pub heading_tolerance_rad: f64,
+    /// A front/side proximity reading strictly above this is an obstacle. Default 150, about
+    /// 4 cm on the e-puck's IR response curve.
+    pub obstacle_threshold: f64,
+    /// Mounting angles of `ps0`..`ps7` (CCW positive). Sensors with `|angle| <= 90°` are the
+    /// front/side sensors watched while driving; negative angles are the right side.
+    pub proximity_angles_rad: [f64; PROXIMITY_SENSORS],
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        Self::from_geometry(&EpuckGeometry::default())
+    }
+}
+
+impl ControllerConfig {
+    /// Defaults for a given robot: its top speeds and its sensor layout.
+    pub fn from_geometry(geometry: &EpuckGeometry) -> Self {
+        Self {
+            forward_speed_m_s: geometry.max_linear_speed_m_s(),
+            turn_speed_rad_s: geometry.max_angular_speed_rad_s(),
+            control_step_s: 0.064,
+            heading_tolerance_rad: 0.02,
+            obstacle_threshold: 150.0,
+            proximity_angles_rad: geometry.proximity_angles_rad,
+        }
+    }
+
+    /// Check values that arrive from outside (file, ROS parameters).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        for (name, value) in [
+            ("forward_speed_m_s", self.forward_speed_m_s),
+            ("turn_speed_rad_s", self.turn_speed_rad_s),
+            ("control_step_s", self.control_step_s),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(ConfigError::NotPositive { name, value });
+            }
+        }
+        let tol = self.heading_tolerance_rad;
+        if !(tol.is_finite() && (0.0..PI).contains(&tol)) {
+            return Err(ConfigError::BadTolerance(tol));
+        }
+        if !self.obstacle_threshold.is_finite() {
+            return Err(ConfigError::NotFinite {
+                name: "obstacle_threshold",
+                value: self.obstacle_threshold,
+            });
+        }
+        if let Some(&value) = self.proximity_angles_rad.iter().find(|a| !a.is_finite()) {
+            return Err(ConfigError::NotFinite {
+                name: "proximity_angles_rad",
+                value,
+            });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_follow_geometry() {
+        let c = ControllerConfig::default();
+        c.validate().unwrap();
+        assert!((c.forward_speed_m_s - 0.1256).abs() < 1e-9);
+        assert!((c.turn_speed_rad_s - 2.0 * 0.1256 / 0.052).abs() < 1e-9);
+        assert_eq!(c.control_step_s, 0.064);
+        assert_eq!(
+            c.proximity_angles_rad,
+            EpuckGeometry::default().proximity_angles_rad
+        );
+    }
+
+    #[test]
+    fn validate_rejects_bad_values() {
+        let bad = [
+            ControllerConfig {
+                forward_speed_m_s: 0.0,
+                ..Default::default()
+            },
+            ControllerConfig {
+                turn_speed_rad_s: f64::NAN,
+                ..Default::default()
+            },
+            ControllerConfig {
+                control_step_s: -0.1,
+                ..Default::default()
+            },
+            ControllerConfig {
+                heading_tolerance_rad: -0.1,
+                ..Default::default()
+            },
+            ControllerConfig {
+                obstacle_threshold: f64::INFINITY,
+                ..Default::default()
+            },
+        ];
+        for c in bad {
+            assert!(c.validate().is_err(), "{c:?}");
+        }
+    }
+
+    #[test]
+    fn serde_defaults_and_rejects_unknown() {
+        let c: ControllerConfig = serde_json::from_str(r#"{"obstacle_threshold": 300.0}"#).unwrap();
+        assert_eq!(c.obstacle_threshold, 300.0);
+        assert_eq!(c.control_step_s, 0.064);
+        assert!(serde_json::from_str::<ControllerConfig>(r#"{"speed": 1.0}"#).is_err());
+    }
+}

@@ -1,0 +1,405 @@
+//! The §3 search behaviour as a state machine.
+
+use crate::config::{ConfigError, ControllerConfig};
+use crate::params::{ParamError, SearchParams};
+use epuck_interfaces::robot::{
+    NeighbourReading, Observation, Pose2, ProximityReadings, VelocityCommand, wrap_angle,
+};
+use rand::{Rng, RngExt};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::{FRAC_PI_2, PI};
+use thiserror::Error;
+
+/// What the controller is doing between two observations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Phase {
+    /// Driving ahead and counting distance until the step is `STEP_SIZE` long.
+    Forward,
+    /// Turning in place to a newly chosen bearing (after a step with no intensity gain).
+    Turning,
+    /// Turning in place away from an obstacle seen by the front/side sensors.
+    Avoiding,
+}
+
+/// The outcome of the last step end (for tests and telemetry).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Decision {
+    /// The intensity was strictly higher than at the previous step end: same bearing.
+    KeepBearing,
+    /// A robot within `RL_RANGE` perceived more than we do: head straight for it.
+    TowardNeighbour {
+        /// The neighbour's bearing relative to our heading at the step end (CCW positive).
+        relative_bearing_rad: f64,
+        range_m: f64,
+        intensity: f64,
+    },
+    /// No better neighbour: a uniformly random bearing `heading + π + offset_rad`, with
+    /// `offset_rad` in `[−CW_LIMIT, +CCW_LIMIT]` (clockwise negative).
+    Random { offset_rad: f64 },
+}
+
+/// Counters since the last [`reset`](ChemotaxisController::reset).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SearchStats {
+    /// Completed forward steps (step ends), whatever the decision.
+    pub steps_completed: u64,
+    /// Step ends with an intensity gain.
+    pub bearings_kept: u64,
+    /// Step ends that turned towards a neighbour.
+    pub toward_neighbour: u64,
+    /// Step ends that drew a random bearing.
+    pub random_bearings: u64,
+    /// Times reactive avoidance was entered.
+    pub avoidance_events: u64,
+    /// Observations ignored because a field was NaN or infinite.
+    pub invalid_observations: u64,
+}
+
+/// Rejected construction by [`ChemotaxisController::try_new`].
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ControllerError {
+    #[error("invalid controller config: {0}")]
+    Config(#[from] ConfigError),
+    #[error("invalid search parameters: {0}")]
+    Params(#[from] ParamError),
+}
+
+/// What the controller remembers about the step in progress.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct StepMemory {
+    /// Intensity measured at the previous step end (or at the start).
+    previous_intensity: f64,
+    /// Pose of the last accepted observation, for odometry distance.
+    last_pose: Pose2,
+    /// Distance driven in the current step.
+    travelled_m: f64,
+}
+
+/// The §3 chemotaxis search controller for one robot. See the crate documentation.
+#[derive(Debug, Clone)]
+pub struct ChemotaxisController {
+    config: ControllerConfig,
+    params: SearchParams,
+    phase: Phase,
+    bearing_rad: f64,
+    /// `None` until the first valid observation after construction or [`reset`](Self::reset).
+    memory: Option<StepMemory>,
+    /// Turn direction (+1 CCW, −1 CW) chosen when avoidance started.
+    avoid_sign: f64,
+    last_decision: Option<Decision>,
+    stats: SearchStats,
+}
+
+/// Clamp to `[-limit, limit]` without `f64::clamp`'s panic on a NaN limit; NaN gives 0.
+fn clamp_abs(value: f64, limit: f64) -> f64 {
+    if value.is_finite() {
+        value.max(-limit).min(limit)
+    } else {
+        0.0
+    }
+}
+
+fn pose_is_finite(p: &Pose2) -> bool {
+    p.x_m.is_finite() && p.y_m.is_finite() && p.heading_rad.is_finite()
+}
+
+impl ChemotaxisController {
+    /// A controller that will start its first step at its first observation. Does not
+    /// validate (the simulator builds controllers from already-scaled PSO particles); use
+    /// [`try_new`](Self::try_new) for values from outside. Invalid values never make
+    /// [`step`](Self::step) panic, they only make the behaviour meaningless.
+    pub fn new(config: ControllerConfig, params: SearchParams) -> Self {
+        Self {
+            config,
+            params,
+            phase: Phase::Forward,
+            bearing_rad: 0.0,
+            memory: None,
+            avoid_sign: 1.0,
+            last_decision: None,
+            stats: SearchStats::default(),
+        }
+    }
+
+    /// [`new`](Self::new) after [`ControllerConfig::validate`] and
+    /// [`SearchParams::validate`].
+    pub fn try_new(
+        config: ControllerConfig,
+        params: SearchParams,
+    ) -> Result<Self, ControllerError> {
+        config.validate()?;
+        params.validate()?;
+        Ok(Self::new(config, params))
+    }
+
+    /// Replace the search parameters. Takes effect at the next observation: a shorter step
+    /// size can end the step in progress at once, a new `RL_RANGE` or arc applies to the next
+    /// bearing choice. The step memory is kept (call [`reset`](Self::reset) for that).
+    pub fn set_params(&mut self, params: SearchParams) {
+        self.params = params;
+    }
+
+    /// Forget the step in progress, the previous intensity and the counters: the next
+    /// observation starts afresh, as at the start of every PSO evaluation (otherwise a
+    /// robot would compare its first intensity with one measured under other parameters,
+    /// possibly somewhere else in the arena).
+    pub fn reset(&mut self) {
+        self.phase = Phase::Forward;
+        self.memory = None;
+        self.avoid_sign = 1.0;
+        self.last_decision = None;
+        self.stats = SearchStats::default();
+    }
+
+    pub fn params(&self) -> &SearchParams {
+        &self.params
+    }
+
+    pub fn config(&self) -> &ControllerConfig {
+        &self.config
+    }
+
+    /// Current phase. Before the first observation (after [`reset`](Self::reset)) this is
+    /// [`Phase::Forward`]; see [`has_started`](Self::has_started).
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// Whether a valid observation has been seen since construction / reset.
+    pub fn has_started(&self) -> bool {
+        self.memory.is_some()
+    }
+
+    /// The bearing the robot is holding or turning to, in the odometry frame, wrapped to
+    /// (−π, π]. Meaningless (0) before [`has_started`](Self::has_started).
+    pub fn bearing_rad(&self) -> f64 {
+        self.bearing_rad
+    }
+
+    /// Intensity measured at the last step end (or at the start of the first step).
+    pub fn previous_intensity(&self) -> Option<f64> {
+        self.memory.map(|m| m.previous_intensity)
+    }
+
+    /// Distance driven in the current step (odometry, Euclidean between observations).
+    pub fn travelled_m(&self) -> f64 {
+        self.memory.map_or(0.0, |m| m.travelled_m)
+    }
+
+    /// Outcome of the most recent step end, if any since reset.
+    pub fn last_decision(&self) -> Option<Decision> {
+        self.last_decision
+    }
+
+    pub fn stats(&self) -> SearchStats {
+        self.stats
+    }
+
+    /// One control step: observation in, velocity command out.
+    ///
+    /// An observation with a NaN or infinite pose, intensity or proximity reading is
+    /// ignored: the robot is commanded to stop for this control step and no state changes
+    /// (the odometry baseline stays at the last valid pose, so distance driven meanwhile is
+    /// still counted at the next valid observation). Stopping is the safe choice: we neither
+    /// know where we are nor what is around us.
+    ///
+    /// The neighbour sensor is queried only at a step end without intensity gain; at most
+    /// one random number is drawn, and only when a random bearing is chosen.
+    pub fn step<R: Rng + ?Sized>(&mut self, obs: &Observation, rng: &mut R) -> VelocityCommand {
+        if !(pose_is_finite(&obs.pose)
+            && obs.intensity.is_finite()
+            && obs.proximity.iter().all(|p| p.is_finite()))
+        {
+            self.stats.invalid_observations += 1;
+            return VelocityCommand::STOP;
+        }
+        let pose = obs.pose;
+        match &mut self.memory {
+            None => {
+                // §3: "measure the perceived emission intensity and make a forward movement".
+                self.memory = Some(StepMemory {
+                    previous_intensity: obs.intensity,
+                    last_pose: pose,
+                    travelled_m: 0.0,
+                });
+                self.bearing_rad = wrap_angle(pose.heading_rad);
+                self.phase = Phase::Forward;
+            }
+            Some(m) => {
+                // Turning in place adds (almost) nothing; drift during a turn, e.g. when
+                // pushed by another robot, counts as travel like any other odometry motion.
+                m.travelled_m += (pose.x_m - m.last_pose.x_m).hypot(pose.y_m - m.last_pose.y_m);
+                m.last_pose = pose;
+            }
+        }
+        match self.phase {
+            Phase::Forward => {
+                if self.travelled_m() >= self.params.step_size_m {
+                    self.end_step(obs, rng)
+                } else {
+                    self.drive(obs)
+                }
+            }
+            Phase::Turning => self.turn(obs),
+            Phase::Avoiding => self.avoid(obs),
+        }
+    }
+
+    /// Step end (§3): compare with the previous measurement, keep or choose a bearing.
+    fn end_step<R: Rng + ?Sized>(&mut self, obs: &Observation, rng: &mut R) -> VelocityCommand {
+        self.stats.steps_completed += 1;
+        let rising = match &mut self.memory {
+            Some(m) => {
+                let rising = obs.intensity >= m.previous_intensity;
+                m.previous_intensity = obs.intensity;
+                rising
+            }
+            None => false,
+        };
+        if rising {
+            // "If the intensity is higher, the robot will maintain the same direction and
+            // make another step."
+            self.stats.bearings_kept += 1;
+            self.last_decision = Some(Decision::KeepBearing);
+            self.start_forward_step();
+            return self.drive(obs);
+        }
+        let decision = self.choose_bearing(obs, rng);
+        self.last_decision = Some(decision);
+        self.phase = Phase::Turning;
+        self.turn(obs)
+    }
+
+    /// §3 collaboration: head for the best neighbour within `RL_RANGE` that perceives more
+    /// than we do, else a uniform random bearing in the arc behind us.
+    fn choose_bearing<R: Rng + ?Sized>(&mut self, obs: &Observation, rng: &mut R) -> Decision {
+        let own = obs.intensity;
+        let rl_range = self.params.rl_range_m;
+        let mut best: Option<NeighbourReading> = None;
+        obs.neighbours.for_each_within(rl_range, &mut |r| {
+            // The sensor promises `range <= max`; re-checking costs nothing and keeps a
+            // sloppy sensor from widening RL_RANGE. Non-finite readings are unusable.
+            let usable = r.range_m <= rl_range
+                && r.range_m.is_finite()
+                && r.bearing_rad.is_finite()
+                && r.intensity.is_finite();
+            // Strictly higher than our own *current* intensity; strictly higher than the
+            // best so far, so ties go to the first robot reported.
+            if usable && r.intensity > own && best.is_none_or(|b| r.intensity > b.intensity) {
+                best = Some(r);
+            }
+        });
+        let heading = obs.pose.heading_rad;
+        if let Some(n) = best {
+            self.stats.toward_neighbour += 1;
+            self.bearing_rad = wrap_angle(heading + n.bearing_rad);
+            Decision::TowardNeighbour {
+                relative_bearing_rad: n.bearing_rad,
+                range_m: n.range_m,
+                intensity: n.intensity,
+            }
+        } else {
+            // Uniform on [−CW, +CCW) with exactly one draw; with both limits 0 the offset
+            // is exactly 0 (straight behind) and no empty-range panic is possible.
+            let cw = self.params.cw_limit_rad;
+            let ccw = self.params.ccw_limit_rad;
+            let u: f64 = rng.random();
+            let offset_rad = -cw + u * (cw + ccw);
+            self.stats.random_bearings += 1;
+            self.bearing_rad = wrap_angle(heading + PI + offset_rad);
+            Decision::Random { offset_rad }
+        }
+    }
+
+    /// Turn in place towards the bearing; once within tolerance, start the step and drive
+    /// in this same control step (no idle control period between turn and step).
+    fn turn(&mut self, obs: &Observation) -> VelocityCommand {
+        let err = wrap_angle(self.bearing_rad - obs.pose.heading_rad);
+        if err.abs() <= self.config.heading_tolerance_rad {
+            self.start_forward_step();
+            return self.drive(obs);
+        }
+        // The rate that would close the error in one control period, capped at the turn
+        // speed: full speed for most of the turn, then exactly the remainder, so the last
+        // command does not overshoot the bearing.
+        VelocityCommand {
+            linear_m_s: 0.0,
+            angular_rad_s: clamp_abs(
+                err / self.config.control_step_s,
+                self.config.turn_speed_rad_s,
+            ),
+        }
+    }
+
+    /// Forward motion, unless the front/side sensors see an obstacle. Straight ahead with
+    /// zero angular speed: the step is a straight line from where the turn ended; a heading
+    /// hold would fight the avoidance turns and add a gain to tune, and odometric heading
+    /// drift over one step (≤ 1 m) is small.
+    fn drive(&mut self, obs: &Observation) -> VelocityCommand {
+        if let Some((right, left)) = self.front_obstacle(&obs.proximity) {
+            // Away from the more activated side: more on the left → clockwise (negative).
+            // A tie (e.g. a wall dead ahead) turns counter-clockwise: an arbitrary but
+            // deterministic choice, so avoidance never consumes random numbers.
+            self.avoid_sign = if left > right { -1.0 } else { 1.0 };
+            self.phase = Phase::Avoiding;
+            self.stats.avoidance_events += 1;
+            return self.avoid_command();
+        }
+        VelocityCommand {
+            linear_m_s: self.config.forward_speed_m_s,
+            angular_rad_s: 0.0,
+        }
+    }
+
+    /// Keep turning in the direction chosen when avoidance started until the front/side
+    /// sensors are clear. The direction is latched: re-deciding every control step makes
+    /// the robot dither in corners, where the busier side alternates as it turns.
+    fn avoid(&mut self, obs: &Observation) -> VelocityCommand {
+        if self.front_obstacle(&obs.proximity).is_some() {
+            return self.avoid_command();
+        }
+        // Clear: the new heading is the new bearing, the step continues with the distance
+        // already travelled.
+        self.bearing_rad = wrap_angle(obs.pose.heading_rad);
+        self.phase = Phase::Forward;
+        self.drive(obs)
+    }
+
+    fn avoid_command(&self) -> VelocityCommand {
+        VelocityCommand {
+            linear_m_s: 0.0,
+            angular_rad_s: self.avoid_sign * self.config.turn_speed_rad_s,
+        }
+    }
+
+    /// `Some((right, left))` activation sums if any front/side sensor (mounted within ±90°
+    /// of the heading: ps0, ps1, ps2, ps5, ps6, ps7 on the e-puck) reads above the
+    /// threshold. The rear sensors cannot see anything we would drive into.
+    fn front_obstacle(&self, proximity: &ProximityReadings) -> Option<(f64, f64)> {
+        let mut blocked = false;
+        let (mut right, mut left) = (0.0, 0.0);
+        for (&reading, &angle) in proximity.iter().zip(&self.config.proximity_angles_rad) {
+            let angle = wrap_angle(angle);
+            if angle.abs() > FRAC_PI_2 + 1e-9 {
+                continue;
+            }
+            blocked |= reading > self.config.obstacle_threshold;
+            if angle < 0.0 {
+                right += reading;
+            } else if angle > 0.0 {
+                left += reading;
+            }
+        }
+        blocked.then_some((right, left))
+    }
+
+    fn start_forward_step(&mut self) {
+        if let Some(m) = &mut self.memory {
+            m.travelled_m = 0.0;
+        }
+        self.phase = Phase::Forward;
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,259 @@
+//! Configuration of the world. Every number the paper (§4.1) or the Webots e-puck model gives
+//! is a default here, and nowhere else.
+
+use epuck_interfaces::robot::EpuckGeometry;
+use serde::{Deserialize, Serialize};
+
+use crate::SimError;
+
+/// The whole world: arena, robots, sensors, emission model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WorldConfig {
+    pub arena: ArenaConfig,
+    /// Number of e-pucks (§4.1: 50, one per PSO particle).
+    pub robots: usize,
+    pub geometry: EpuckGeometry,
+    /// Control (and sampling) period: §4.1 samples the intensity every 64 ms.
+    pub control_step_s: f64,
+    pub emission: EmissionConfig,
+    pub proximity: ProximityConfig,
+    pub range_and_bearing: RangeAndBearingConfig,
+    pub contacts: ContactConfig,
+    /// Free gap kept between robots, and between robots and walls, when placing them.
+    pub placement_clearance_m: f64,
+}
+
+impl Default for WorldConfig {
+    fn default() -> Self {
+        Self {
+            arena: ArenaConfig::default(),
+            robots: 50,
+            geometry: EpuckGeometry::default(),
+            control_step_s: 0.064,
+            emission: EmissionConfig::default(),
+            proximity: ProximityConfig::default(),
+            range_and_bearing: RangeAndBearingConfig::default(),
+            contacts: ContactConfig::default(),
+            placement_clearance_m: 0.01,
+        }
+    }
+}
+
+/// The walled, obstacle-free square arena of §4.1 (Fig. 1b). Walls lie on x = 0,
+/// x = `width_m`, y = 0, y = `height_m`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ArenaConfig {
+    pub width_m: f64,
+    pub height_m: f64,
+}
+
+impl Default for ArenaConfig {
+    fn default() -> Self {
+        Self {
+            width_m: 4.0,
+            height_m: 4.0,
+        }
+    }
+}
+
+/// The emission model of §4.1: `I_i = |N(0, σ)| + Σ_j P_j / d_ij²`, capped at the sensor's
+/// upper limit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EmissionConfig {
+    /// σ of the Gaussian whose absolute value is the background noise η (§4.1: 10).
+    pub noise_sigma: f64,
+    /// Upper intensity limit (§4.1: 255); also the normaliser of individual fitness.
+    pub max_intensity: f64,
+    /// A target is found when a robot's centre comes within this distance (§4.1: 0.10 m).
+    pub found_radius_m: f64,
+}
+
+impl Default for EmissionConfig {
+    fn default() -> Self {
+        Self {
+            noise_sigma: 10.0,
+            max_intensity: 255.0,
+            found_radius_m: 0.10,
+        }
+    }
+}
+
+/// IR proximity sensors: a ray from each sensor's mount point along its direction, turned
+/// into e-puck units by a response table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ProximityConfig {
+    /// Response table rows `[distance_m, value, relative_noise_std]`, distances increasing.
+    /// The last row's distance is the useful range; beyond it the sensor reads the last
+    /// value, without noise. Default: the Webots e-puck `lookupTable`.
+    pub response: Vec<[f64; 3]>,
+}
+
+impl Default for ProximityConfig {
+    fn default() -> Self {
+        Self {
+            response: vec![
+                [0.0, 4095.0, 0.002],
+                [0.005, 2133.33, 0.003],
+                [0.01, 1465.73, 0.007],
+                [0.015, 601.46, 0.0406],
+                [0.02, 383.84, 0.01472],
+                [0.03, 234.93, 0.0241],
+                [0.04, 158.03, 0.0287],
+                [0.05, 120.0, 0.04225],
+                [0.06, 104.09, 0.03065],
+                [0.07, 67.19, 0.0242],
+            ],
+        }
+    }
+}
+
+impl ProximityConfig {
+    /// Useful range of the sensor: the distance of the response table's last row.
+    pub fn range_m(&self) -> f64 {
+        self.response.last().map_or(0.0, |row| row[0])
+    }
+
+    /// What the sensor reads when nothing is in range.
+    pub fn clear_value(&self) -> f64 {
+        self.response.last().map_or(0.0, |row| row[1])
+    }
+
+    /// Mean value and relative noise at `distance_m` (linear interpolation).
+    pub fn response_at(&self, distance_m: f64) -> (f64, f64) {
+        let table = &self.response;
+        let Some(first) = table.first() else {
+            return (0.0, 0.0);
+        };
+        if distance_m <= first[0] {
+            return (first[1], first[2]);
+        }
+        for pair in table.windows(2) {
+            let (a, b) = (pair[0], pair[1]);
+            if distance_m <= b[0] {
+                let t = (distance_m - a[0]) / (b[0] - a[0]);
+                return (a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2]));
+            }
+        }
+        (self.clear_value(), 0.0)
+    }
+}
+
+/// The relative-localisation and communication board (§3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RangeAndBearingConfig {
+    /// Hardware range; a controller applies its own, shorter `RL_RANGE` on top (§4.1 scales
+    /// RL_RANGE to at most 3.9 m).
+    pub range_m: f64,
+}
+
+impl Default for RangeAndBearingConfig {
+    fn default() -> Self {
+        Self { range_m: 3.9 }
+    }
+}
+
+/// Contact resolution between robots and with the walls.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ContactConfig {
+    /// Projection sweeps per control step at most.
+    pub max_iterations: usize,
+    /// Stop sweeping once no pair interpenetrates by more than this.
+    pub tolerance_m: f64,
+}
+
+impl Default for ContactConfig {
+    fn default() -> Self {
+        Self {
+            max_iterations: 64,
+            tolerance_m: 1e-4,
+        }
+    }
+}
+
+fn positive(name: &str, v: f64) -> Result<(), SimError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(SimError::Config(format!("{name} must be finite and > 0, got {v}")))
+    }
+}
+
+fn non_negative(name: &str, v: f64) -> Result<(), SimError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(SimError::Config(format!("{name} must be finite and >= 0, got {v}")))
+    }
+}
+
+impl WorldConfig {
+    /// Reject configurations the world cannot run.
+    pub fn validate(&self) -> Result<(), SimError> {
+        positive("arena.width_m", self.arena.width_m)?;
+        positive("arena.height_m", self.arena.height_m)?;
+        positive("control_step_s", self.control_step_s)?;
+        let g = &self.geometry;
+        positive("geometry.body_radius_m", g.body_radius_m)?;
+        positive("geometry.wheel_radius_m", g.wheel_radius_m)?;
+        positive("geometry.axle_length_m", g.axle_length_m)?;
+        positive("geometry.max_wheel_speed_rad_s", g.max_wheel_speed_rad_s)?;
+        non_negative("geometry.proximity_mount_radius_m", g.proximity_mount_radius_m)?;
+        if g.proximity_angles_rad.iter().any(|a| !a.is_finite()) {
+            return Err(SimError::Config("geometry.proximity_angles_rad must be finite".into()));
+        }
+        if 2.0 * g.body_radius_m >= self.arena.width_m.min(self.arena.height_m) {
+            return Err(SimError::Config("the arena is smaller than one robot".into()));
+        }
+        non_negative("emission.noise_sigma", self.emission.noise_sigma)?;
+        positive("emission.max_intensity", self.emission.max_intensity)?;
+        non_negative("emission.found_radius_m", self.emission.found_radius_m)?;
+        non_negative("range_and_bearing.range_m", self.range_and_bearing.range_m)?;
+        non_negative("contacts.tolerance_m", self.contacts.tolerance_m)?;
+        non_negative("placement_clearance_m", self.placement_clearance_m)?;
+        let table = &self.proximity.response;
+        if table.is_empty() {
+            return Err(SimError::Config("proximity.response needs at least one row".into()));
+        }
+        if table.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(SimError::Config("proximity.response must be finite".into()));
+        }
+        if table.windows(2).any(|w| w[1][0] <= w[0][0]) || table[0][0] < 0.0 {
+            return Err(SimError::Config(
+                "proximity.response distances must start >= 0 and increase".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn response_interpolates_and_saturates() {
+        let p = ProximityConfig::default();
+        assert_eq!(p.response_at(0.0).0, 4095.0);
+        assert!((p.response_at(0.025).0 - (383.84 + 234.93) / 2.0).abs() < 1e-9);
+        assert_eq!(p.response_at(1.0).0, 67.19);
+        assert_eq!(p.range_m(), 0.07);
+    }
+
+    #[test]
+    fn default_validates_and_bad_values_are_named() {
+        WorldConfig::default().validate().unwrap();
+        let mut c = WorldConfig::default();
+        c.arena.width_m = f64::NAN;
+        let err = c.validate().unwrap_err().to_string();
+        assert!(err.contains("arena.width_m"), "{err}");
+        let mut c = WorldConfig::default();
+        c.proximity.response = vec![[0.02, 1.0, 0.0], [0.01, 0.5, 0.0]];
+        assert!(c.validate().is_err());
+    }
+}

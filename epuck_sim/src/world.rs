@@ -1,0 +1,531 @@
+//! The world's state and its control step.
+//!
+//! One [`World::step`] is one 64-ms control step (§4.1): wheels follow the commands, robots
+//! move, contacts are resolved, targets within reach are found and moved, and every
+//! sensor is sampled for the next observation.
+//!
+//! Contacts: rapier2d's geometry (its `parry` narrow phase) computes every robot–robot and
+//! robot–wall contact; the pairs come from a sweep-and-prune broad phase; penetration is
+//! removed by position projection. Stepping rapier's full physics pipeline every control
+//! step measured ≈ 27 µs for 54 bodies here, i.e. ≈ 50 ms per 120-s evaluation, five times
+//! the whole budget (BENCHMARKS.md), and e-pucks at ≤ 0.13 m/s need no dynamics: they are
+//! kinematic discs that slide along each other and the walls. Headings are not changed by
+//! contacts.
+
+use epuck_interfaces::robot::{
+    NeighbourReading, NeighbourSensor, Observation, PROXIMITY_SENSORS, Pose2, ProximityReadings,
+    VelocityCommand, WheelSpeeds, wrap_angle,
+};
+use rand::{RngExt, SeedableRng};
+use rand_distr::StandardNormal;
+use rand_pcg::Pcg64Mcg;
+use rapier2d::parry::{
+    math::{Pose, Vector},
+    query,
+    shape::{Ball, HalfSpace},
+};
+use serde::{Deserialize, Serialize};
+
+use crate::{SimError, broad_phase::SweepAndPrune, config::WorldConfig};
+
+/// Placement attempts per robot before giving up.
+const PLACEMENT_ATTEMPTS: usize = 10_000;
+/// Extra reach of the broad phase, so that pairs found before contact projection still
+/// cover robots moved by it.
+const BROAD_PHASE_MARGIN_M: f64 = 0.02;
+
+/// An emitting target.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Target {
+    pub x_m: f64,
+    pub y_m: f64,
+    /// Emission power P_j.
+    pub power: f64,
+}
+
+/// The world: arena, robots, targets and the random stream that drives them.
+#[derive(Debug, Clone)]
+pub struct World {
+    config: WorldConfig,
+    rng: Pcg64Mcg,
+    x: Vec<f64>,
+    y: Vec<f64>,
+    heading: Vec<f64>,
+    wheels: Vec<WheelSpeeds>,
+    intensity: Vec<f64>,
+    proximity: Vec<ProximityReadings>,
+    /// Nearest hit per sensor this step (scratch).
+    ray_hits: Vec<[f64; PROXIMITY_SENSORS]>,
+    /// Which robots have a hit this step (scratch).
+    sees_something: Vec<bool>,
+    targets: Vec<Target>,
+    targets_found: u64,
+    steps: u64,
+    broad_phase: SweepAndPrune,
+    /// Sensor directions in the robot frame, (cos, sin).
+    sensor_dirs: [(f64, f64); PROXIMITY_SENSORS],
+    body: Ball,
+    walls: [(Pose, HalfSpace); 4],
+}
+
+impl World {
+    /// A world with robots placed at random without overlap and the given targets placed
+    /// uniformly at random. Deterministic for `seed`.
+    pub fn new(config: WorldConfig, targets: usize, power: f64, seed: u64) -> Result<Self, SimError> {
+        config.validate()?;
+        if !(power.is_finite() && power >= 0.0) {
+            return Err(SimError::Config(format!("target power must be finite and >= 0, got {power}")));
+        }
+        let n = config.robots;
+        let (w, h) = (config.arena.width_m as f32, config.arena.height_m as f32);
+        let walls = [
+            (Pose::translation(0.0, 0.0), HalfSpace::new(Vector::new(-1.0, 0.0))),
+            (Pose::translation(w, 0.0), HalfSpace::new(Vector::new(1.0, 0.0))),
+            (Pose::translation(0.0, 0.0), HalfSpace::new(Vector::new(0.0, -1.0))),
+            (Pose::translation(0.0, h), HalfSpace::new(Vector::new(0.0, 1.0))),
+        ];
+        let mut sensor_dirs = [(0.0, 0.0); PROXIMITY_SENSORS];
+        for (dir, angle) in sensor_dirs.iter_mut().zip(config.geometry.proximity_angles_rad) {
+            *dir = (angle.cos(), angle.sin());
+        }
+        let clear = config.proximity.clear_value();
+        let mut world = Self {
+            body: Ball::new(config.geometry.body_radius_m as f32),
+            rng: Pcg64Mcg::seed_from_u64(seed),
+            x: vec![0.0; n],
+            y: vec![0.0; n],
+            heading: vec![0.0; n],
+            wheels: vec![WheelSpeeds { left_rad_s: 0.0, right_rad_s: 0.0 }; n],
+            intensity: vec![0.0; n],
+            proximity: vec![[clear; PROXIMITY_SENSORS]; n],
+            ray_hits: vec![[f64::INFINITY; PROXIMITY_SENSORS]; n],
+            sees_something: vec![false; n],
+            targets: Vec::new(),
+            targets_found: 0,
+            steps: 0,
+            broad_phase: SweepAndPrune::new(n),
+            sensor_dirs,
+            walls,
+            config,
+        };
+        world.place_robots()?;
+        world.set_targets(targets, power)?;
+        world.sense();
+        Ok(world)
+    }
+
+    /// Put every robot at a uniformly random free place with a random heading.
+    pub fn place_robots(&mut self) -> Result<(), SimError> {
+        let r = self.config.geometry.body_radius_m;
+        let gap = self.config.placement_clearance_m;
+        let (w, h) = (self.config.arena.width_m, self.config.arena.height_m);
+        let lo = r + gap;
+        if w - lo <= lo || h - lo <= lo {
+            return Err(SimError::Placement { robots: self.robot_count(), attempts: 0 });
+        }
+        let min_d2 = (2.0 * r + gap).powi(2);
+        for i in 0..self.robot_count() {
+            let mut placed = false;
+            for _ in 0..PLACEMENT_ATTEMPTS {
+                let x = self.rng.random_range(lo..w - lo);
+                let y = self.rng.random_range(lo..h - lo);
+                let free = (0..i).all(|j| (self.x[j] - x).powi(2) + (self.y[j] - y).powi(2) >= min_d2);
+                if free {
+                    self.x[i] = x;
+                    self.y[i] = y;
+                    self.heading[i] = self.rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+                    placed = true;
+                    break;
+                }
+            }
+            if !placed {
+                return Err(SimError::Placement { robots: self.robot_count(), attempts: PLACEMENT_ATTEMPTS });
+            }
+        }
+        self.wheels.fill(WheelSpeeds { left_rad_s: 0.0, right_rad_s: 0.0 });
+        self.sense();
+        Ok(())
+    }
+
+    /// Replace all targets by `count` targets of power `power` at uniformly random places
+    /// (a scenario phase change, §5).
+    pub fn set_targets(&mut self, count: usize, power: f64) -> Result<(), SimError> {
+        if !(power.is_finite() && power >= 0.0) {
+            return Err(SimError::Config(format!("target power must be finite and >= 0, got {power}")));
+        }
+        self.targets.clear();
+        for _ in 0..count {
+            let (x_m, y_m) = self.random_target_place();
+            self.targets.push(Target { x_m, y_m, power });
+        }
+        self.sense();
+        Ok(())
+    }
+
+    fn random_target_place(&mut self) -> (f64, f64) {
+        let x = self.rng.random::<f64>() * self.config.arena.width_m;
+        let y = self.rng.random::<f64>() * self.config.arena.height_m;
+        (x, y)
+    }
+
+    /// Advance one control step with one command per robot.
+    pub fn step(&mut self, commands: &[VelocityCommand]) -> Result<(), SimError> {
+        if commands.len() != self.robot_count() {
+            return Err(SimError::CommandCount { expected: self.robot_count(), got: commands.len() });
+        }
+        let geometry = &self.config.geometry;
+        let dt = self.config.control_step_s;
+        for (i, &cmd) in commands.iter().enumerate() {
+            let wheels = geometry.wheel_speeds(cmd);
+            self.wheels[i] = wheels;
+            let twist = geometry.twist(wheels);
+            integrate(&mut self.x[i], &mut self.y[i], &mut self.heading[i], twist, dt);
+        }
+        let reach = self.sensor_reach_m() + BROAD_PHASE_MARGIN_M;
+        self.broad_phase.update(&self.x, &self.y, reach);
+        self.resolve_contacts();
+        self.find_targets();
+        self.steps += 1;
+        self.sense();
+        Ok(())
+    }
+
+    /// Distance between two robot centres below which one may see the other with its IR
+    /// sensors.
+    fn sensor_reach_m(&self) -> f64 {
+        let g = &self.config.geometry;
+        (g.proximity_mount_radius_m + self.config.proximity.range_m()).max(g.body_radius_m) + g.body_radius_m
+    }
+
+    fn resolve_contacts(&mut self) {
+        let r = self.config.geometry.body_radius_m;
+        let touch2 = (2.0 * r + BROAD_PHASE_MARGIN_M).powi(2);
+        let tolerance = self.config.contacts.tolerance_m;
+        for _ in 0..self.config.contacts.max_iterations.max(1) {
+            let mut worst = 0.0f64;
+            for &(a, b) in self.broad_phase.pairs() {
+                let (a, b) = (a as usize, b as usize);
+                let (dx, dy) = (self.x[b] - self.x[a], self.y[b] - self.y[a]);
+                if dx * dx + dy * dy >= touch2 {
+                    continue;
+                }
+                // Relative pose of b seen from a, in f32 around a, so precision does not
+                // depend on where in the arena the pair is.
+                let pos12 = Pose::translation(dx as f32, dy as f32);
+                let Some(contact) = query::contact::contact_ball_ball(&pos12, &self.body, &self.body, 0.0)
+                else {
+                    continue;
+                };
+                let depth = -(contact.dist as f64);
+                if depth <= 0.0 {
+                    continue;
+                }
+                worst = worst.max(depth);
+                let (nx, ny) = (contact.normal1.x as f64, contact.normal1.y as f64);
+                let half = 0.5 * depth;
+                self.x[a] -= nx * half;
+                self.y[a] -= ny * half;
+                self.x[b] += nx * half;
+                self.y[b] += ny * half;
+            }
+            worst = worst.max(self.resolve_walls());
+            if worst <= tolerance {
+                break;
+            }
+        }
+    }
+
+    /// Push robots out of the walls; returns the deepest penetration found.
+    fn resolve_walls(&mut self) -> f64 {
+        let r = self.config.geometry.body_radius_m;
+        let (w, h) = (self.config.arena.width_m, self.config.arena.height_m);
+        let mut worst = 0.0f64;
+        for i in 0..self.robot_count() {
+            let (x, y) = (self.x[i], self.y[i]);
+            if x > r && x < w - r && y > r && y < h - r {
+                continue;
+            }
+            let ball_pose = Pose::translation(x as f32, y as f32);
+            for (wall_pose, wall) in &self.walls {
+                let Ok(Some(contact)) = query::contact(&ball_pose, &self.body, wall_pose, wall, 0.0) else {
+                    continue;
+                };
+                let depth = -(contact.dist as f64);
+                if depth > 0.0 {
+                    worst = worst.max(depth);
+                    self.x[i] -= contact.normal1.x as f64 * depth;
+                    self.y[i] -= contact.normal1.y as f64 * depth;
+                }
+            }
+            // parry works in f32: make the wall exact in f64.
+            self.x[i] = self.x[i].clamp(r, w - r);
+            self.y[i] = self.y[i].clamp(r, h - r);
+        }
+        worst
+    }
+
+    /// A target is found when a robot comes within the found radius; it is counted and
+    /// moved to a uniformly random new place (§4.1).
+    fn find_targets(&mut self) {
+        let found2 = self.config.emission.found_radius_m.powi(2);
+        for i in 0..self.robot_count() {
+            for t in 0..self.targets.len() {
+                let target = self.targets[t];
+                if (self.x[i] - target.x_m).powi(2) + (self.y[i] - target.y_m).powi(2) < found2 {
+                    self.targets_found += 1;
+                    let (x_m, y_m) = self.random_target_place();
+                    self.targets[t] = Target { x_m, y_m, ..target };
+                }
+            }
+        }
+    }
+
+    /// Sample every robot's intensity and proximity sensors.
+    fn sense(&mut self) {
+        let emission = &self.config.emission;
+        for i in 0..self.x.len() {
+            let noise: f64 = self.rng.sample(StandardNormal);
+            let mut sum = (noise * emission.noise_sigma).abs();
+            for target in &self.targets {
+                let d2 = (self.x[i] - target.x_m).powi(2) + (self.y[i] - target.y_m).powi(2);
+                sum += target.power / d2.max(f64::MIN_POSITIVE);
+            }
+            self.intensity[i] = sum.min(emission.max_intensity);
+        }
+        self.sense_proximity();
+    }
+
+    /// IR proximity: a ray per sensor against walls and nearby robots; the nearest hit goes
+    /// through the response table, with the table's relative Gaussian noise. A sensor that
+    /// sees nothing reads the table's far value without noise (the e-puck's ambient level),
+    /// which spares the noise draws of the ≈ 95 % of sensor readings that see nothing.
+    fn sense_proximity(&mut self) {
+        let g = &self.config.geometry;
+        let range = self.config.proximity.range_m();
+        let wall_reach = g.proximity_mount_radius_m + range;
+        let (w, h) = (self.config.arena.width_m, self.config.arena.height_m);
+        let r = g.body_radius_m;
+        self.ray_hits.fill([f64::INFINITY; PROXIMITY_SENSORS]);
+        let mut any = std::mem::take(&mut self.sees_something);
+        any.clear();
+        any.resize(self.x.len(), false);
+        // Walls.
+        for i in 0..self.x.len() {
+            let (x, y) = (self.x[i], self.y[i]);
+            if x > wall_reach && x < w - wall_reach && y > wall_reach && y < h - wall_reach {
+                continue;
+            }
+            let (c, s) = (self.heading[i].cos(), self.heading[i].sin());
+            for (k, &(lc, ls)) in self.sensor_dirs.iter().enumerate() {
+                let (dx, dy) = (c * lc - s * ls, s * lc + c * ls);
+                let (ox, oy) = (x + dx * g.proximity_mount_radius_m, y + dy * g.proximity_mount_radius_m);
+                let mut t = f64::INFINITY;
+                if dx < 0.0 {
+                    t = t.min(-ox / dx);
+                } else if dx > 0.0 {
+                    t = t.min((w - ox) / dx);
+                }
+                if dy < 0.0 {
+                    t = t.min(-oy / dy);
+                } else if dy > 0.0 {
+                    t = t.min((h - oy) / dy);
+                }
+                let t = t.max(0.0);
+                if t <= range && t < self.ray_hits[i][k] {
+                    self.ray_hits[i][k] = t;
+                    any[i] = true;
+                }
+            }
+        }
+        // Other robots, from the broad phase's pairs.
+        for &(a, b) in self.broad_phase.pairs() {
+            let (a, b) = (a as usize, b as usize);
+            for (me, other) in [(a, b), (b, a)] {
+                let (c, s) = (self.heading[me].cos(), self.heading[me].sin());
+                for (k, &(lc, ls)) in self.sensor_dirs.iter().enumerate() {
+                    let (dx, dy) = (c * lc - s * ls, s * lc + c * ls);
+                    let ox = self.x[me] + dx * g.proximity_mount_radius_m;
+                    let oy = self.y[me] + dy * g.proximity_mount_radius_m;
+                    if let Some(t) = ray_disc(ox, oy, dx, dy, self.x[other], self.y[other], r)
+                        && t <= range
+                        && t < self.ray_hits[me][k]
+                    {
+                        self.ray_hits[me][k] = t;
+                        any[me] = true;
+                    }
+                }
+            }
+        }
+        let clear = self.config.proximity.clear_value();
+        for i in 0..self.x.len() {
+            if !any[i] {
+                self.proximity[i] = [clear; PROXIMITY_SENSORS];
+                continue;
+            }
+            for k in 0..PROXIMITY_SENSORS {
+                let t = self.ray_hits[i][k];
+                self.proximity[i][k] = if t.is_finite() {
+                    let (value, rel_noise) = self.config.proximity.response_at(t);
+                    let z: f64 = self.rng.sample(StandardNormal);
+                    (value * (1.0 + rel_noise * z)).max(0.0)
+                } else {
+                    clear
+                };
+            }
+        }
+        self.sees_something = any;
+    }
+
+    pub fn config(&self) -> &WorldConfig {
+        &self.config
+    }
+
+    pub fn robot_count(&self) -> usize {
+        self.x.len()
+    }
+
+    /// Simulated time since the world was made.
+    pub fn time_s(&self) -> f64 {
+        self.steps as f64 * self.config.control_step_s
+    }
+
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    pub fn targets(&self) -> &[Target] {
+        &self.targets
+    }
+
+    /// Targets found since the world was made (group fitness is the difference over an
+    /// evaluation).
+    pub fn targets_found(&self) -> u64 {
+        self.targets_found
+    }
+
+    pub fn pose(&self, i: usize) -> Pose2 {
+        Pose2 { x_m: self.x[i], y_m: self.y[i], heading_rad: self.heading[i] }
+    }
+
+    pub fn intensity(&self, i: usize) -> f64 {
+        self.intensity[i]
+    }
+
+    pub fn proximity(&self, i: usize) -> ProximityReadings {
+        self.proximity[i]
+    }
+
+    pub fn wheel_speeds(&self, i: usize) -> WheelSpeeds {
+        self.wheels[i]
+    }
+
+    /// Move a robot (tests, scripted set-ups). The position is clamped into the arena.
+    pub fn set_pose(&mut self, i: usize, pose: Pose2) {
+        let r = self.config.geometry.body_radius_m;
+        self.x[i] = pose.x_m.clamp(r, self.config.arena.width_m - r);
+        self.y[i] = pose.y_m.clamp(r, self.config.arena.height_m - r);
+        self.heading[i] = wrap_angle(pose.heading_rad);
+        self.broad_phase.update(&self.x, &self.y, self.sensor_reach_m() + BROAD_PHASE_MARGIN_M);
+        self.sense();
+    }
+
+    /// Move a target (tests, scripted set-ups).
+    pub fn set_target(&mut self, t: usize, target: Target) {
+        self.targets[t] = target;
+        self.sense();
+    }
+
+    /// The view of one robot: what its sensors read.
+    pub fn robot(&self, i: usize) -> RobotView<'_> {
+        RobotView { world: self, index: i }
+    }
+
+    /// Visit every other robot within `max_range_m` (and the board's hardware range) of
+    /// robot `i`, with range, bearing relative to `i`'s heading, and its last intensity.
+    pub fn for_each_neighbour(&self, i: usize, max_range_m: f64, visit: &mut dyn FnMut(NeighbourReading)) {
+        let range = max_range_m.min(self.config.range_and_bearing.range_m);
+        if !(range >= 0.0) {
+            return;
+        }
+        let range2 = range * range;
+        let (x, y, h) = (self.x[i], self.y[i], self.heading[i]);
+        for j in 0..self.x.len() {
+            if j == i {
+                continue;
+            }
+            let (dx, dy) = (self.x[j] - x, self.y[j] - y);
+            let d2 = dx * dx + dy * dy;
+            if d2 <= range2 {
+                visit(NeighbourReading {
+                    range_m: d2.sqrt(),
+                    bearing_rad: wrap_angle(dy.atan2(dx) - h),
+                    intensity: self.intensity[j],
+                });
+            }
+        }
+    }
+}
+
+/// Exact differential-drive motion over `dt` at constant twist (an arc, or a line).
+fn integrate(x: &mut f64, y: &mut f64, heading: &mut f64, twist: VelocityCommand, dt: f64) {
+    let (v, w) = (twist.linear_m_s, twist.angular_rad_s);
+    let h0 = *heading;
+    if w.abs() < 1e-9 {
+        *x += v * h0.cos() * dt;
+        *y += v * h0.sin() * dt;
+    } else {
+        let h1 = h0 + w * dt;
+        *x += v / w * (h1.sin() - h0.sin());
+        *y -= v / w * (h1.cos() - h0.cos());
+    }
+    *heading = wrap_angle(h0 + w * dt);
+}
+
+/// Distance along a unit ray from (ox, oy) to a disc, if it hits within the ray's forward
+/// half; 0 when the origin is inside the disc.
+fn ray_disc(ox: f64, oy: f64, dx: f64, dy: f64, cx: f64, cy: f64, r: f64) -> Option<f64> {
+    let (fx, fy) = (ox - cx, oy - cy);
+    let c = fx * fx + fy * fy - r * r;
+    if c <= 0.0 {
+        return Some(0.0);
+    }
+    let b = fx * dx + fy * dy;
+    if b >= 0.0 {
+        return None;
+    }
+    let disc = b * b - c;
+    if disc < 0.0 {
+        return None;
+    }
+    Some(-b - disc.sqrt())
+}
+
+/// One robot of the world, seen through its sensors. Its relative-localisation board is a
+/// [`NeighbourSensor`] answered lazily from the world.
+#[derive(Clone, Copy)]
+pub struct RobotView<'w> {
+    world: &'w World,
+    index: usize,
+}
+
+impl RobotView<'_> {
+    pub fn index(&self) -> usize {
+        self.index
+    }
+
+    /// Everything the robot's controller sees this step.
+    pub fn observe(&self) -> Observation<'_> {
+        Observation {
+            pose: self.world.pose(self.index),
+            intensity: self.world.intensity[self.index],
+            proximity: self.world.proximity[self.index],
+            neighbours: self,
+        }
+    }
+}
+
+impl NeighbourSensor for RobotView<'_> {
+    fn for_each_within(&self, max_range_m: f64, visit: &mut dyn FnMut(NeighbourReading)) {
+        self.world.for_each_neighbour(self.index, max_range_m, visit);
+    }
+}

@@ -1,0 +1,236 @@
+//! Particle neighbourhoods (§2 "ring topology", §4.1 lbest / ibest / gbest).
+
+use std::fmt;
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+
+use crate::PsoError;
+
+/// Which particles a particle listens to when choosing its neighbourhood best.
+///
+/// §2: neighbours are fixed by array index, not by position in the search
+/// space ("ring topology", indices modulo the swarm size). §4.1 compares
+/// three neighbourhoods: *lbest* (ring, one neighbour per side), *ibest*
+/// (ring, five per side) and *gbest* (everyone).
+///
+/// Serde form (kebab-case): `"global"` or `{ "ring": { "per_side": 5 } }`.
+/// The textual form used by [`FromStr`]/[`Display`](fmt::Display) is
+/// `lbest`, `ibest`, `gbest` or `ring:K`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Neighbourhood {
+    /// Ring topology with `per_side` neighbours on each side of the particle.
+    Ring {
+        /// Neighbours on each side (lbest: 1, ibest: 5).
+        per_side: usize,
+    },
+    /// Global neighbourhood: every particle is a neighbour of every other.
+    Global,
+}
+
+impl Neighbourhood {
+    /// *lbest* of §4.1: ring with one neighbour on each side.
+    pub const LBEST: Self = Self::Ring { per_side: 1 };
+    /// *ibest* of §4.1: ring with five neighbours on each side.
+    pub const IBEST: Self = Self::Ring { per_side: 5 };
+    /// *gbest* of §4.1: all particles are neighbours.
+    pub const GBEST: Self = Self::Global;
+
+    /// *lbest*: ring with one neighbour per side.
+    pub const fn lbest() -> Self {
+        Self::LBEST
+    }
+
+    /// *ibest*: ring with five neighbours per side.
+    pub const fn ibest() -> Self {
+        Self::IBEST
+    }
+
+    /// *gbest*: global neighbourhood.
+    pub const fn gbest() -> Self {
+        Self::GBEST
+    }
+
+    /// `true` if the neighbourhood of every particle is the whole swarm of
+    /// size `swarm_size` (gbest, or a ring wide enough to wrap around).
+    pub fn covers_everyone(&self, swarm_size: usize) -> bool {
+        match *self {
+            Self::Global => true,
+            Self::Ring { per_side } => per_side.saturating_mul(2).saturating_add(1) >= swarm_size,
+        }
+    }
+
+    /// The members of particle `index`'s neighbourhood, INCLUDING `index`
+    /// itself, without duplicates.
+    ///
+    /// Order (which matters only for exact fitness ties, see
+    /// [`crate::neighbourhood_best`]): for a ring that does not wrap onto
+    /// itself, offsets `−per_side, …, −1, 0, +1, …, +per_side` taken modulo
+    /// `swarm_size`; when the ring covers everyone
+    /// (`2·per_side + 1 >= swarm_size`) and for gbest, `0..swarm_size`.
+    ///
+    /// Returns an empty vector if `swarm_size == 0`.
+    ///
+    /// # Panics
+    /// If `index >= swarm_size` (a programming error: particle indices are
+    /// fixed when the swarm is built).
+    pub fn members(&self, index: usize, swarm_size: usize) -> Vec<usize> {
+        if swarm_size == 0 {
+            return Vec::new();
+        }
+        assert!(
+            index < swarm_size,
+            "particle index {index} out of range for swarm of size {swarm_size}"
+        );
+        match *self {
+            Self::Ring { per_side } if !self.covers_everyone(swarm_size) => {
+                // Here 2·per_side + 1 < swarm_size, so no index repeats.
+                let start = index + swarm_size - per_side;
+                (0..=2 * per_side)
+                    .map(|k| (start + k) % swarm_size)
+                    .collect()
+            }
+            _ => (0..swarm_size).collect(),
+        }
+    }
+
+    /// The neighbours of particle `index`, i.e. [`Neighbourhood::members`]
+    /// without `index` itself, in the same order. These are the particles
+    /// whose broadcast [`crate::ParticleState`] a robot must listen to.
+    ///
+    /// # Panics
+    /// If `index >= swarm_size`.
+    pub fn neighbours_of(&self, index: usize, swarm_size: usize) -> Vec<usize> {
+        let mut m = self.members(index, swarm_size);
+        m.retain(|&j| j != index);
+        m
+    }
+}
+
+impl fmt::Display for Neighbourhood {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Self::Global => f.write_str("gbest"),
+            Self::Ring { per_side: 1 } => f.write_str("lbest"),
+            Self::Ring { per_side: 5 } => f.write_str("ibest"),
+            Self::Ring { per_side } => write!(f, "ring:{per_side}"),
+        }
+    }
+}
+
+impl FromStr for Neighbourhood {
+    type Err = PsoError;
+
+    /// Accepts `lbest`, `ibest`, `gbest` and `ring:K` (K = neighbours per
+    /// side, a non-negative integer).
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let err = || PsoError::InvalidNeighbourhood(s.to_owned());
+        match s {
+            "lbest" => Ok(Self::LBEST),
+            "ibest" => Ok(Self::IBEST),
+            "gbest" => Ok(Self::GBEST),
+            _ => {
+                let k = s.strip_prefix("ring:").ok_or_else(err)?;
+                if k.is_empty() || !k.bytes().all(|b| b.is_ascii_digit()) {
+                    return Err(err());
+                }
+                let per_side = k.parse::<usize>().map_err(|_| err())?;
+                Ok(Self::Ring { per_side })
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lbest_has_three_members_and_wraps() {
+        let n = Neighbourhood::lbest();
+        assert_eq!(n.members(10, 50), vec![9, 10, 11]);
+        assert_eq!(n.members(0, 50), vec![49, 0, 1]);
+        assert_eq!(n.members(49, 50), vec![48, 49, 0]);
+        assert_eq!(n.neighbours_of(0, 50), vec![49, 1]);
+    }
+
+    #[test]
+    fn ibest_has_eleven_members() {
+        let n = Neighbourhood::ibest();
+        let m = n.members(2, 50);
+        assert_eq!(m.len(), 11);
+        assert_eq!(m, vec![47, 48, 49, 0, 1, 2, 3, 4, 5, 6, 7]);
+        assert_eq!(n.neighbours_of(2, 50).len(), 10);
+        let m = n.members(47, 50);
+        assert_eq!(m, vec![42, 43, 44, 45, 46, 47, 48, 49, 0, 1, 2]);
+    }
+
+    #[test]
+    fn gbest_is_everyone() {
+        let n = Neighbourhood::gbest();
+        for i in [0, 17, 49] {
+            assert_eq!(n.members(i, 50), (0..50).collect::<Vec<_>>());
+            assert_eq!(n.neighbours_of(i, 50).len(), 49);
+        }
+    }
+
+    #[test]
+    fn small_ring_covering_everyone_has_no_duplicates() {
+        let n = Neighbourhood::ibest();
+        for size in 1..=11 {
+            for i in 0..size {
+                assert_eq!(n.members(i, size), (0..size).collect::<Vec<_>>());
+            }
+        }
+        // Exactly 2k+1 = size - 1: the ring does not yet cover everyone.
+        assert_eq!(n.members(0, 12).len(), 11);
+        assert_eq!(Neighbourhood::lbest().members(1, 2), vec![0, 1]);
+        assert_eq!(
+            Neighbourhood::Ring {
+                per_side: usize::MAX
+            }
+            .members(3, 7),
+            (0..7).collect::<Vec<_>>()
+        );
+        assert!(Neighbourhood::lbest().members(0, 0).is_empty());
+    }
+
+    #[test]
+    fn ring_zero_is_only_self() {
+        let n = Neighbourhood::Ring { per_side: 0 };
+        assert_eq!(n.members(4, 50), vec![4]);
+        assert!(n.neighbours_of(4, 50).is_empty());
+    }
+
+    #[test]
+    #[should_panic(expected = "out of range")]
+    fn members_panics_on_bad_index() {
+        Neighbourhood::lbest().members(50, 50);
+    }
+
+    #[test]
+    fn parse_and_display_round_trip() {
+        for (s, n) in [
+            ("lbest", Neighbourhood::Ring { per_side: 1 }),
+            ("ibest", Neighbourhood::Ring { per_side: 5 }),
+            ("gbest", Neighbourhood::Global),
+            ("ring:3", Neighbourhood::Ring { per_side: 3 }),
+            ("ring:0", Neighbourhood::Ring { per_side: 0 }),
+        ] {
+            assert_eq!(s.parse::<Neighbourhood>().unwrap(), n);
+            assert_eq!(n.to_string(), s);
+        }
+        assert_eq!(
+            "ring:1".parse::<Neighbourhood>().unwrap().to_string(),
+            "lbest"
+        );
+        for bad in [
+            "", "best", "LBEST", "ring", "ring:", "ring:-1", "ring:+2", "ring:x", " gbest",
+        ] {
+            let e = bad.parse::<Neighbourhood>().unwrap_err();
+            assert_eq!(e, PsoError::InvalidNeighbourhood(bad.to_owned()));
+            assert!(e.to_string().contains("ring:K"));
+        }
+    }
+}

@@ -1,0 +1,180 @@
+//! Algorithm parameters (Pugh & Martinoli §4.1).
+
+use serde::{Deserialize, Serialize};
+
+use crate::PsoError;
+
+/// Parameters of the noise-resistant PSO.
+///
+/// [`Default`] gives the values used in §4.1 of the paper: 4 dimensions
+/// (`STEP_SIZE`, `RL_RANGE`, `CW_LIMIT`, `CCW_LIMIT`, all normalised to
+/// \[0, 1\]), `w = 0.6`, `pw = nw = 2.0`, velocities in \[−0.5, 0.5\],
+/// initial positions in \[0, 1\], evaluation clamped to \[0, 1\].
+///
+/// Deserialisation fills missing fields from the defaults and rejects unknown
+/// fields (a typo in a config file must not silently fall back to a default).
+/// Call [`PsoParams::validate`] after loading.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PsoParams {
+    /// Number of controller parameters optimised (§4.1: 4).
+    pub dimensions: usize,
+    /// Inertia coefficient `w` (§2 update equation; §4.1: 0.6).
+    pub inertia: f64,
+    /// Attraction to the particle's own best, `pw` (§4.1: 2.0).
+    pub personal_weight: f64,
+    /// Attraction to the neighbourhood best, `nw` (§4.1: 2.0).
+    pub neighbourhood_weight: f64,
+    /// Velocity bound: velocities are initialised uniformly in
+    /// \[−limit, limit\] and "prevented from ever going outside this range"
+    /// (§4.1: 0.5).
+    pub velocity_limit: f64,
+    /// Lower bound of the initial position range (§4.1: 0.0).
+    pub initial_position_min: f64,
+    /// Upper bound of the initial position range (§4.1: 1.0).
+    pub initial_position_max: f64,
+    /// Positions are unbounded, but clamped to
+    /// \[`evaluation_min`, `evaluation_max`\] before being evaluated
+    /// (§4.1: 0.0).
+    pub evaluation_min: f64,
+    /// See [`PsoParams::evaluation_min`] (§4.1: 1.0).
+    pub evaluation_max: f64,
+}
+
+impl Default for PsoParams {
+    fn default() -> Self {
+        Self {
+            dimensions: 4,
+            inertia: 0.6,
+            personal_weight: 2.0,
+            neighbourhood_weight: 2.0,
+            velocity_limit: 0.5,
+            initial_position_min: 0.0,
+            initial_position_max: 1.0,
+            evaluation_min: 0.0,
+            evaluation_max: 1.0,
+        }
+    }
+}
+
+impl PsoParams {
+    /// Checks that the parameters describe a well-defined algorithm:
+    /// every float finite, `dimensions >= 1`, `velocity_limit > 0`, and
+    /// `min <= max` for both the initial and the evaluation range.
+    pub fn validate(&self) -> Result<(), PsoError> {
+        let floats = [
+            ("inertia", self.inertia),
+            ("personal_weight", self.personal_weight),
+            ("neighbourhood_weight", self.neighbourhood_weight),
+            ("velocity_limit", self.velocity_limit),
+            ("initial_position_min", self.initial_position_min),
+            ("initial_position_max", self.initial_position_max),
+            ("evaluation_min", self.evaluation_min),
+            ("evaluation_max", self.evaluation_max),
+        ];
+        for (name, value) in floats {
+            if !value.is_finite() {
+                return Err(PsoError::InvalidParameter {
+                    name,
+                    reason: "must be finite",
+                });
+            }
+        }
+        if self.dimensions == 0 {
+            return Err(PsoError::InvalidParameter {
+                name: "dimensions",
+                reason: "must be at least 1",
+            });
+        }
+        if self.velocity_limit <= 0.0 {
+            return Err(PsoError::InvalidParameter {
+                name: "velocity_limit",
+                reason: "must be positive",
+            });
+        }
+        if self.initial_position_min > self.initial_position_max {
+            return Err(PsoError::InvalidParameter {
+                name: "initial_position_min",
+                reason: "must not exceed initial_position_max",
+            });
+        }
+        if self.evaluation_min > self.evaluation_max {
+            return Err(PsoError::InvalidParameter {
+                name: "evaluation_min",
+                reason: "must not exceed evaluation_max",
+            });
+        }
+        Ok(())
+    }
+
+    /// Clamps a vector into the evaluation range (§4.1: "any negative value
+    /// is considered as 0.0 and any value greater than 1.0 is considered as
+    /// 1.0").
+    pub fn clamp_for_evaluation(&self, v: &[f64]) -> Vec<f64> {
+        v.iter()
+            .map(|x| x.clamp(self.evaluation_min, self.evaluation_max))
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_papers_and_valid() {
+        let p = PsoParams::default();
+        assert_eq!(p.dimensions, 4);
+        assert_eq!(p.inertia, 0.6);
+        assert_eq!(p.personal_weight, 2.0);
+        assert_eq!(p.neighbourhood_weight, 2.0);
+        assert_eq!(p.velocity_limit, 0.5);
+        assert_eq!((p.initial_position_min, p.initial_position_max), (0.0, 1.0));
+        assert_eq!((p.evaluation_min, p.evaluation_max), (0.0, 1.0));
+        p.validate().unwrap();
+    }
+
+    #[test]
+    fn validate_rejects_bad_values() {
+        let bad = [
+            PsoParams {
+                dimensions: 0,
+                ..Default::default()
+            },
+            PsoParams {
+                inertia: f64::NAN,
+                ..Default::default()
+            },
+            PsoParams {
+                personal_weight: f64::INFINITY,
+                ..Default::default()
+            },
+            PsoParams {
+                velocity_limit: 0.0,
+                ..Default::default()
+            },
+            PsoParams {
+                velocity_limit: -1.0,
+                ..Default::default()
+            },
+            PsoParams {
+                initial_position_min: 2.0,
+                ..Default::default()
+            },
+            PsoParams {
+                evaluation_max: -1.0,
+                ..Default::default()
+            },
+            PsoParams {
+                evaluation_min: f64::NEG_INFINITY,
+                ..Default::default()
+            },
+        ];
+        for p in bad {
+            assert!(
+                matches!(p.validate(), Err(PsoError::InvalidParameter { .. })),
+                "{p:?}"
+            );
+        }
+    }
+}
