@@ -250,7 +250,7 @@ impl ChemotaxisController {
         self.stats.steps_completed += 1;
         let rising = match &mut self.memory {
             Some(m) => {
-                let rising = obs.intensity >= m.previous_intensity;
+                let rising = obs.intensity > m.previous_intensity;
                 m.previous_intensity = obs.intensity;
                 rising
             }

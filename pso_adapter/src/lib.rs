@@ -46,12 +46,14 @@
 //! ```
 
 mod error;
+mod fitness;
 mod neighbourhood;
 mod params;
 mod particle;
 mod swarm;
 
 pub use error::PsoError;
+pub use fitness::FitnessMeter;
 pub use neighbourhood::Neighbourhood;
 pub use params::PsoParams;
 pub use particle::{Particle, ParticleState, neighbourhood_best};

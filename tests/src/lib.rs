@@ -1,1 +1,1 @@
-//! End-to-end tests live in tests/tests/.
+//! Cross-crate integration tests live in `tests/*.rs`; this library is empty.
