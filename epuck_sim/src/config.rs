@@ -180,7 +180,9 @@ fn positive(name: &str, v: f64) -> Result<(), SimError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(SimError::Config(format!("{name} must be finite and > 0, got {v}")))
+        Err(SimError::Config(format!(
+            "{name} must be finite and > 0, got {v}"
+        )))
     }
 }
 
@@ -188,7 +190,9 @@ fn non_negative(name: &str, v: f64) -> Result<(), SimError> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
-        Err(SimError::Config(format!("{name} must be finite and >= 0, got {v}")))
+        Err(SimError::Config(format!(
+            "{name} must be finite and >= 0, got {v}"
+        )))
     }
 }
 
@@ -203,12 +207,19 @@ impl WorldConfig {
         positive("geometry.wheel_radius_m", g.wheel_radius_m)?;
         positive("geometry.axle_length_m", g.axle_length_m)?;
         positive("geometry.max_wheel_speed_rad_s", g.max_wheel_speed_rad_s)?;
-        non_negative("geometry.proximity_mount_radius_m", g.proximity_mount_radius_m)?;
+        non_negative(
+            "geometry.proximity_mount_radius_m",
+            g.proximity_mount_radius_m,
+        )?;
         if g.proximity_angles_rad.iter().any(|a| !a.is_finite()) {
-            return Err(SimError::Config("geometry.proximity_angles_rad must be finite".into()));
+            return Err(SimError::Config(
+                "geometry.proximity_angles_rad must be finite".into(),
+            ));
         }
         if 2.0 * g.body_radius_m >= self.arena.width_m.min(self.arena.height_m) {
-            return Err(SimError::Config("the arena is smaller than one robot".into()));
+            return Err(SimError::Config(
+                "the arena is smaller than one robot".into(),
+            ));
         }
         non_negative("emission.noise_sigma", self.emission.noise_sigma)?;
         positive("emission.max_intensity", self.emission.max_intensity)?;
@@ -218,7 +229,9 @@ impl WorldConfig {
         non_negative("placement_clearance_m", self.placement_clearance_m)?;
         let table = &self.proximity.response;
         if table.is_empty() {
-            return Err(SimError::Config("proximity.response needs at least one row".into()));
+            return Err(SimError::Config(
+                "proximity.response needs at least one row".into(),
+            ));
         }
         if table.iter().flatten().any(|v| !v.is_finite()) {
             return Err(SimError::Config("proximity.response must be finite".into()));

@@ -26,6 +26,8 @@ pub enum SimError {
     Config(String),
     #[error("expected {expected} velocity commands (one per robot), got {got}")]
     CommandCount { expected: usize, got: usize },
-    #[error("could not place {robots} robots without overlap in the arena after {attempts} attempts")]
+    #[error(
+        "could not place {robots} robots without overlap in the arena after {attempts} attempts"
+    )]
     Placement { robots: usize, attempts: usize },
 }

@@ -72,16 +72,33 @@ impl Scenario {
 
     pub fn validate(&self) -> Result<(), SimError> {
         let Some(first) = self.phases.first() else {
-            return Err(SimError::Config("a scenario needs at least one phase".into()));
+            return Err(SimError::Config(
+                "a scenario needs at least one phase".into(),
+            ));
         };
         if first.from_iteration != 0 {
-            return Err(SimError::Config("the first scenario phase must start at iteration 0".into()));
+            return Err(SimError::Config(
+                "the first scenario phase must start at iteration 0".into(),
+            ));
         }
-        if self.phases.windows(2).any(|w| w[1].from_iteration <= w[0].from_iteration) {
-            return Err(SimError::Config("scenario phases must start at increasing iterations".into()));
+        if self
+            .phases
+            .windows(2)
+            .any(|w| w[1].from_iteration <= w[0].from_iteration)
+        {
+            return Err(SimError::Config(
+                "scenario phases must start at increasing iterations".into(),
+            ));
         }
-        if let Some(p) = self.phases.iter().find(|p| !(p.power.is_finite() && p.power >= 0.0)) {
-            return Err(SimError::Config(format!("target power must be finite and >= 0, got {}", p.power)));
+        if let Some(p) = self
+            .phases
+            .iter()
+            .find(|p| !(p.power.is_finite() && p.power >= 0.0))
+        {
+            return Err(SimError::Config(format!(
+                "target power must be finite and >= 0, got {}",
+                p.power
+            )));
         }
         Ok(())
     }
@@ -123,6 +140,13 @@ mod tests {
         let mut s = Scenario::paper_static();
         s.phases[0].power = f64::NAN;
         assert!(s.validate().is_err());
-        assert!(Scenario { name: "x".into(), phases: vec![] }.validate().is_err());
+        assert!(
+            Scenario {
+                name: "x".into(),
+                phases: vec![]
+            }
+            .validate()
+            .is_err()
+        );
     }
 }

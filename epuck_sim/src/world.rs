@@ -71,21 +71,43 @@ pub struct World {
 impl World {
     /// A world with robots placed at random without overlap and the given targets placed
     /// uniformly at random. Deterministic for `seed`.
-    pub fn new(config: WorldConfig, targets: usize, power: f64, seed: u64) -> Result<Self, SimError> {
+    pub fn new(
+        config: WorldConfig,
+        targets: usize,
+        power: f64,
+        seed: u64,
+    ) -> Result<Self, SimError> {
         config.validate()?;
         if !(power.is_finite() && power >= 0.0) {
-            return Err(SimError::Config(format!("target power must be finite and >= 0, got {power}")));
+            return Err(SimError::Config(format!(
+                "target power must be finite and >= 0, got {power}"
+            )));
         }
         let n = config.robots;
         let (w, h) = (config.arena.width_m as f32, config.arena.height_m as f32);
         let walls = [
-            (Pose::translation(0.0, 0.0), HalfSpace::new(Vector::new(-1.0, 0.0))),
-            (Pose::translation(w, 0.0), HalfSpace::new(Vector::new(1.0, 0.0))),
-            (Pose::translation(0.0, 0.0), HalfSpace::new(Vector::new(0.0, -1.0))),
-            (Pose::translation(0.0, h), HalfSpace::new(Vector::new(0.0, 1.0))),
+            (
+                Pose::translation(0.0, 0.0),
+                HalfSpace::new(Vector::new(-1.0, 0.0)),
+            ),
+            (
+                Pose::translation(w, 0.0),
+                HalfSpace::new(Vector::new(1.0, 0.0)),
+            ),
+            (
+                Pose::translation(0.0, 0.0),
+                HalfSpace::new(Vector::new(0.0, -1.0)),
+            ),
+            (
+                Pose::translation(0.0, h),
+                HalfSpace::new(Vector::new(0.0, 1.0)),
+            ),
         ];
         let mut sensor_dirs = [(0.0, 0.0); PROXIMITY_SENSORS];
-        for (dir, angle) in sensor_dirs.iter_mut().zip(config.geometry.proximity_angles_rad) {
+        for (dir, angle) in sensor_dirs
+            .iter_mut()
+            .zip(config.geometry.proximity_angles_rad)
+        {
             *dir = (angle.cos(), angle.sin());
         }
         let clear = config.proximity.clear_value();
@@ -95,7 +117,13 @@ impl World {
             x: vec![0.0; n],
             y: vec![0.0; n],
             heading: vec![0.0; n],
-            wheels: vec![WheelSpeeds { left_rad_s: 0.0, right_rad_s: 0.0 }; n],
+            wheels: vec![
+                WheelSpeeds {
+                    left_rad_s: 0.0,
+                    right_rad_s: 0.0
+                };
+                n
+            ],
             intensity: vec![0.0; n],
             proximity: vec![[clear; PROXIMITY_SENSORS]; n],
             ray_hits: vec![[f64::INFINITY; PROXIMITY_SENSORS]; n],
@@ -121,7 +149,10 @@ impl World {
         let (w, h) = (self.config.arena.width_m, self.config.arena.height_m);
         let lo = r + gap;
         if w - lo <= lo || h - lo <= lo {
-            return Err(SimError::Placement { robots: self.robot_count(), attempts: 0 });
+            return Err(SimError::Placement {
+                robots: self.robot_count(),
+                attempts: 0,
+            });
         }
         let min_d2 = (2.0 * r + gap).powi(2);
         for i in 0..self.robot_count() {
@@ -129,20 +160,29 @@ impl World {
             for _ in 0..PLACEMENT_ATTEMPTS {
                 let x = self.rng.random_range(lo..w - lo);
                 let y = self.rng.random_range(lo..h - lo);
-                let free = (0..i).all(|j| (self.x[j] - x).powi(2) + (self.y[j] - y).powi(2) >= min_d2);
+                let free =
+                    (0..i).all(|j| (self.x[j] - x).powi(2) + (self.y[j] - y).powi(2) >= min_d2);
                 if free {
                     self.x[i] = x;
                     self.y[i] = y;
-                    self.heading[i] = self.rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+                    self.heading[i] = self
+                        .rng
+                        .random_range(-std::f64::consts::PI..std::f64::consts::PI);
                     placed = true;
                     break;
                 }
             }
             if !placed {
-                return Err(SimError::Placement { robots: self.robot_count(), attempts: PLACEMENT_ATTEMPTS });
+                return Err(SimError::Placement {
+                    robots: self.robot_count(),
+                    attempts: PLACEMENT_ATTEMPTS,
+                });
             }
         }
-        self.wheels.fill(WheelSpeeds { left_rad_s: 0.0, right_rad_s: 0.0 });
+        self.wheels.fill(WheelSpeeds {
+            left_rad_s: 0.0,
+            right_rad_s: 0.0,
+        });
         self.sense();
         Ok(())
     }
@@ -151,7 +191,9 @@ impl World {
     /// (a scenario phase change, §5).
     pub fn set_targets(&mut self, count: usize, power: f64) -> Result<(), SimError> {
         if !(power.is_finite() && power >= 0.0) {
-            return Err(SimError::Config(format!("target power must be finite and >= 0, got {power}")));
+            return Err(SimError::Config(format!(
+                "target power must be finite and >= 0, got {power}"
+            )));
         }
         self.targets.clear();
         for _ in 0..count {
@@ -171,7 +213,10 @@ impl World {
     /// Advance one control step with one command per robot.
     pub fn step(&mut self, commands: &[VelocityCommand]) -> Result<(), SimError> {
         if commands.len() != self.robot_count() {
-            return Err(SimError::CommandCount { expected: self.robot_count(), got: commands.len() });
+            return Err(SimError::CommandCount {
+                expected: self.robot_count(),
+                got: commands.len(),
+            });
         }
         let geometry = &self.config.geometry;
         let dt = self.config.control_step_s;
@@ -179,7 +224,13 @@ impl World {
             let wheels = geometry.wheel_speeds(cmd);
             self.wheels[i] = wheels;
             let twist = geometry.twist(wheels);
-            integrate(&mut self.x[i], &mut self.y[i], &mut self.heading[i], twist, dt);
+            integrate(
+                &mut self.x[i],
+                &mut self.y[i],
+                &mut self.heading[i],
+                twist,
+                dt,
+            );
         }
         let reach = self.sensor_reach_m() + BROAD_PHASE_MARGIN_M;
         self.broad_phase.update(&self.x, &self.y, reach);
@@ -194,7 +245,8 @@ impl World {
     /// sensors.
     fn sensor_reach_m(&self) -> f64 {
         let g = &self.config.geometry;
-        (g.proximity_mount_radius_m + self.config.proximity.range_m()).max(g.body_radius_m) + g.body_radius_m
+        (g.proximity_mount_radius_m + self.config.proximity.range_m()).max(g.body_radius_m)
+            + g.body_radius_m
     }
 
     fn resolve_contacts(&mut self) {
@@ -212,7 +264,8 @@ impl World {
                 // Relative pose of b seen from a, in f32 around a, so precision does not
                 // depend on where in the arena the pair is.
                 let pos12 = Pose::translation(dx as f32, dy as f32);
-                let Some(contact) = query::contact::contact_ball_ball(&pos12, &self.body, &self.body, 0.0)
+                let Some(contact) =
+                    query::contact::contact_ball_ball(&pos12, &self.body, &self.body, 0.0)
                 else {
                     continue;
                 };
@@ -247,7 +300,9 @@ impl World {
             }
             let ball_pose = Pose::translation(x as f32, y as f32);
             for (wall_pose, wall) in &self.walls {
-                let Ok(Some(contact)) = query::contact(&ball_pose, &self.body, wall_pose, wall, 0.0) else {
+                let Ok(Some(contact)) =
+                    query::contact(&ball_pose, &self.body, wall_pose, wall, 0.0)
+                else {
                     continue;
                 };
                 let depth = -(contact.dist as f64);
@@ -310,6 +365,7 @@ impl World {
         any.clear();
         any.resize(self.x.len(), false);
         // Walls.
+        #[allow(clippy::needless_range_loop)] // indexes five parallel arrays
         for i in 0..self.x.len() {
             let (x, y) = (self.x[i], self.y[i]);
             if x > wall_reach && x < w - wall_reach && y > wall_reach && y < h - wall_reach {
@@ -318,7 +374,10 @@ impl World {
             let (c, s) = (self.heading[i].cos(), self.heading[i].sin());
             for (k, &(lc, ls)) in self.sensor_dirs.iter().enumerate() {
                 let (dx, dy) = (c * lc - s * ls, s * lc + c * ls);
-                let (ox, oy) = (x + dx * g.proximity_mount_radius_m, y + dy * g.proximity_mount_radius_m);
+                let (ox, oy) = (
+                    x + dx * g.proximity_mount_radius_m,
+                    y + dy * g.proximity_mount_radius_m,
+                );
                 let mut t = f64::INFINITY;
                 if dx < 0.0 {
                     t = t.min(-ox / dx);
@@ -357,6 +416,7 @@ impl World {
             }
         }
         let clear = self.config.proximity.clear_value();
+        #[allow(clippy::needless_range_loop)] // indexes three parallel arrays
         for i in 0..self.x.len() {
             if !any[i] {
                 self.proximity[i] = [clear; PROXIMITY_SENSORS];
@@ -404,7 +464,11 @@ impl World {
     }
 
     pub fn pose(&self, i: usize) -> Pose2 {
-        Pose2 { x_m: self.x[i], y_m: self.y[i], heading_rad: self.heading[i] }
+        Pose2 {
+            x_m: self.x[i],
+            y_m: self.y[i],
+            heading_rad: self.heading[i],
+        }
     }
 
     pub fn intensity(&self, i: usize) -> f64 {
@@ -425,7 +489,11 @@ impl World {
         self.x[i] = pose.x_m.clamp(r, self.config.arena.width_m - r);
         self.y[i] = pose.y_m.clamp(r, self.config.arena.height_m - r);
         self.heading[i] = wrap_angle(pose.heading_rad);
-        self.broad_phase.update(&self.x, &self.y, self.sensor_reach_m() + BROAD_PHASE_MARGIN_M);
+        self.broad_phase.update(
+            &self.x,
+            &self.y,
+            self.sensor_reach_m() + BROAD_PHASE_MARGIN_M,
+        );
         self.sense();
     }
 
@@ -437,14 +505,22 @@ impl World {
 
     /// The view of one robot: what its sensors read.
     pub fn robot(&self, i: usize) -> RobotView<'_> {
-        RobotView { world: self, index: i }
+        RobotView {
+            world: self,
+            index: i,
+        }
     }
 
     /// Visit every other robot within `max_range_m` (and the board's hardware range) of
     /// robot `i`, with range, bearing relative to `i`'s heading, and its last intensity.
-    pub fn for_each_neighbour(&self, i: usize, max_range_m: f64, visit: &mut dyn FnMut(NeighbourReading)) {
+    pub fn for_each_neighbour(
+        &self,
+        i: usize,
+        max_range_m: f64,
+        visit: &mut dyn FnMut(NeighbourReading),
+    ) {
         let range = max_range_m.min(self.config.range_and_bearing.range_m);
-        if !(range >= 0.0) {
+        if range.is_nan() || range < 0.0 {
             return;
         }
         let range2 = range * range;
@@ -526,6 +602,7 @@ impl RobotView<'_> {
 
 impl NeighbourSensor for RobotView<'_> {
     fn for_each_within(&self, max_range_m: f64, visit: &mut dyn FnMut(NeighbourReading)) {
-        self.world.for_each_neighbour(self.index, max_range_m, visit);
+        self.world
+            .for_each_neighbour(self.index, max_range_m, visit);
     }
 }

@@ -6,7 +6,10 @@ use proptest::prelude::*;
 use std::f64::consts::PI;
 
 fn config(robots: usize) -> WorldConfig {
-    WorldConfig { robots, ..WorldConfig::default() }
+    WorldConfig {
+        robots,
+        ..WorldConfig::default()
+    }
 }
 
 fn run(world: &mut World, cmd: VelocityCommand, seconds: f64) {
@@ -20,16 +23,29 @@ fn run(world: &mut World, cmd: VelocityCommand, seconds: f64) {
 #[test]
 fn straight_line_travels_commanded_distance() {
     let mut world = World::new(config(1), 0, 10.0, 1).unwrap();
-    world.set_pose(0, Pose2 { x_m: 0.5, y_m: 2.0, heading_rad: 0.0 });
+    world.set_pose(
+        0,
+        Pose2 {
+            x_m: 0.5,
+            y_m: 2.0,
+            heading_rad: 0.0,
+        },
+    );
     // 10 s at 0.064 s per step is 156.25 steps: run whole steps and scale the expectation.
     let steps = 156;
-    let cmd = VelocityCommand { linear_m_s: 0.1, angular_rad_s: 0.0 };
+    let cmd = VelocityCommand {
+        linear_m_s: 0.1,
+        angular_rad_s: 0.0,
+    };
     for _ in 0..steps {
         world.step(&[cmd]).unwrap();
     }
     let expected = 0.1 * steps as f64 * 0.064;
     let travelled = world.pose(0).x_m - 0.5;
-    assert!((travelled - expected).abs() <= 0.02 * expected, "{travelled} vs {expected}");
+    assert!(
+        (travelled - expected).abs() <= 0.02 * expected,
+        "{travelled} vs {expected}"
+    );
     assert!((world.pose(0).y_m - 2.0).abs() < 1e-9);
     // And the paper-level figure: ≈ 1.0 m in ≈ 10 s.
     assert!((travelled - 1.0).abs() <= 0.02, "{travelled}");
@@ -38,8 +54,18 @@ fn straight_line_travels_commanded_distance() {
 #[test]
 fn turn_in_place_rotates_at_commanded_rate() {
     let mut world = World::new(config(1), 0, 10.0, 2).unwrap();
-    world.set_pose(0, Pose2 { x_m: 2.0, y_m: 2.0, heading_rad: 0.0 });
-    let cmd = VelocityCommand { linear_m_s: 0.0, angular_rad_s: 1.0 };
+    world.set_pose(
+        0,
+        Pose2 {
+            x_m: 2.0,
+            y_m: 2.0,
+            heading_rad: 0.0,
+        },
+    );
+    let cmd = VelocityCommand {
+        linear_m_s: 0.0,
+        angular_rad_s: 1.0,
+    };
     for _ in 0..10 {
         world.step(&[cmd]).unwrap();
     }
@@ -47,8 +73,18 @@ fn turn_in_place_rotates_at_commanded_rate() {
     assert!((world.pose(0).heading_rad - expected).abs() < 1e-9);
     assert!((world.pose(0).x_m - 2.0).abs() < 1e-12);
     // An arc: radius v/w.
-    world.set_pose(0, Pose2 { x_m: 2.0, y_m: 1.0, heading_rad: 0.0 });
-    let arc = VelocityCommand { linear_m_s: 0.05, angular_rad_s: 0.5 };
+    world.set_pose(
+        0,
+        Pose2 {
+            x_m: 2.0,
+            y_m: 1.0,
+            heading_rad: 0.0,
+        },
+    );
+    let arc = VelocityCommand {
+        linear_m_s: 0.05,
+        angular_rad_s: 0.5,
+    };
     let steps = (PI / 0.5 / 0.064).round() as usize;
     for _ in 0..steps {
         world.step(&[arc]).unwrap();
@@ -61,13 +97,25 @@ fn turn_in_place_rotates_at_commanded_rate() {
 #[test]
 fn wheel_saturation_limits_speed() {
     let mut world = World::new(config(1), 0, 10.0, 3).unwrap();
-    world.set_pose(0, Pose2 { x_m: 0.5, y_m: 2.0, heading_rad: 0.0 });
-    let cmd = VelocityCommand { linear_m_s: 5.0, angular_rad_s: 0.0 };
+    world.set_pose(
+        0,
+        Pose2 {
+            x_m: 0.5,
+            y_m: 2.0,
+            heading_rad: 0.0,
+        },
+    );
+    let cmd = VelocityCommand {
+        linear_m_s: 5.0,
+        angular_rad_s: 0.0,
+    };
     world.step(&[cmd]).unwrap();
     let w = world.wheel_speeds(0);
-    assert!((w.left_rad_s - 6.28).abs() < 1e-12 && (w.right_rad_s - 6.28).abs() < 1e-12);
+    // The Webots e-puck's limit, 6.28 rad/s, written out on purpose (not via the config).
+    let limit = 628.0 / 100.0;
+    assert!((w.left_rad_s - limit).abs() < 1e-12 && (w.right_rad_s - limit).abs() < 1e-12);
     let moved = world.pose(0).x_m - 0.5;
-    assert!((moved - 6.28 * 0.02 * 0.064).abs() < 1e-12, "{moved}");
+    assert!((moved - limit * 0.02 * 0.064).abs() < 1e-12, "{moved}");
 }
 
 #[test]
@@ -75,7 +123,10 @@ fn bad_command_count_is_an_error_not_a_panic() {
     let mut world = World::new(config(3), 0, 10.0, 4).unwrap();
     assert!(world.step(&[VelocityCommand::STOP]).is_err());
     // Non-finite commands stop the wheels.
-    let nan = VelocityCommand { linear_m_s: f64::NAN, angular_rad_s: f64::INFINITY };
+    let nan = VelocityCommand {
+        linear_m_s: f64::NAN,
+        angular_rad_s: f64::INFINITY,
+    };
     let before = world.pose(0);
     world.step(&[nan; 3]).unwrap();
     assert_eq!(world.pose(0), before);
@@ -86,7 +137,10 @@ fn too_many_robots_is_a_placement_error() {
     let mut c = config(5000);
     c.arena.width_m = 1.0;
     c.arena.height_m = 1.0;
-    assert!(matches!(World::new(c, 0, 1.0, 5), Err(epuck_sim::SimError::Placement { .. })));
+    assert!(matches!(
+        World::new(c, 0, 1.0, 5),
+        Err(epuck_sim::SimError::Placement { .. })
+    ));
 }
 
 fn max_overlap_and_outside(world: &World) -> (f64, f64) {
@@ -97,7 +151,11 @@ fn max_overlap_and_outside(world: &World) -> (f64, f64) {
     let mut outside = 0.0f64;
     for i in 0..n {
         let p = world.pose(i);
-        outside = outside.max(r - p.x_m).max(p.x_m + r - w).max(r - p.y_m).max(p.y_m + r - h);
+        outside = outside
+            .max(r - p.x_m)
+            .max(p.x_m + r - w)
+            .max(r - p.y_m)
+            .max(p.y_m + r - h);
         for j in i + 1..n {
             let q = world.pose(j);
             let d = ((p.x_m - q.x_m).powi(2) + (p.y_m - q.y_m).powi(2)).sqrt();
@@ -150,7 +208,10 @@ fn crowd_pushing_into_a_corner_stays_separated() {
                 let p = world.pose(i);
                 let goal = (-p.y_m).atan2(-p.x_m);
                 let err = epuck_interfaces::robot::wrap_angle(goal - p.heading_rad);
-                VelocityCommand { linear_m_s: 0.13, angular_rad_s: 4.0 * err }
+                VelocityCommand {
+                    linear_m_s: 0.13,
+                    angular_rad_s: 4.0 * err,
+                }
             })
             .collect();
         world.step(&cmds).unwrap();
@@ -159,7 +220,9 @@ fn crowd_pushing_into_a_corner_stays_separated() {
     assert!(overlap <= 1e-3, "overlap {overlap}");
     assert!(outside <= 1e-9, "outside {outside}");
     // And they really are packed in the corner.
-    let near = (0..80).filter(|&i| world.pose(i).x_m + world.pose(i).y_m < 1.5).count();
+    let near = (0..80)
+        .filter(|&i| world.pose(i).x_m + world.pose(i).y_m < 1.5)
+        .count();
     assert!(near > 60, "{near}");
 }
 
@@ -190,11 +253,39 @@ fn intensity_follows_inverse_square_and_is_capped() {
     let mut c = config(2);
     c.emission.noise_sigma = 0.0;
     let mut world = World::new(c, 1, 10.0, 12).unwrap();
-    world.set_pose(0, Pose2 { x_m: 1.0, y_m: 1.0, heading_rad: 0.0 });
-    world.set_pose(1, Pose2 { x_m: 3.0, y_m: 3.0, heading_rad: 0.0 });
-    world.set_target(0, Target { x_m: 1.0, y_m: 1.5, power: 10.0 });
+    world.set_pose(
+        0,
+        Pose2 {
+            x_m: 1.0,
+            y_m: 1.0,
+            heading_rad: 0.0,
+        },
+    );
+    world.set_pose(
+        1,
+        Pose2 {
+            x_m: 3.0,
+            y_m: 3.0,
+            heading_rad: 0.0,
+        },
+    );
+    world.set_target(
+        0,
+        Target {
+            x_m: 1.0,
+            y_m: 1.5,
+            power: 10.0,
+        },
+    );
     assert!((world.intensity(0) - 10.0 / 0.25).abs() < 1e-9);
-    world.set_target(0, Target { x_m: 1.0, y_m: 1.12, power: 10.0 });
+    world.set_target(
+        0,
+        Target {
+            x_m: 1.0,
+            y_m: 1.12,
+            power: 10.0,
+        },
+    );
     // 10 / 0.0144 = 694 > 255.
     assert_eq!(world.intensity(0), 255.0);
 }
@@ -202,22 +293,60 @@ fn intensity_follows_inverse_square_and_is_capped() {
 #[test]
 fn target_within_reach_is_found_counted_and_respawned_inside() {
     let mut world = World::new(config(1), 1, 10.0, 13).unwrap();
-    world.set_pose(0, Pose2 { x_m: 1.0, y_m: 1.0, heading_rad: 0.0 });
-    world.set_target(0, Target { x_m: 1.105, y_m: 1.0, power: 10.0 });
+    world.set_pose(
+        0,
+        Pose2 {
+            x_m: 1.0,
+            y_m: 1.0,
+            heading_rad: 0.0,
+        },
+    );
+    world.set_target(
+        0,
+        Target {
+            x_m: 1.105,
+            y_m: 1.0,
+            power: 10.0,
+        },
+    );
     world.step(&[VelocityCommand::STOP]).unwrap();
-    assert_eq!(world.targets_found(), 0, "0.105 m is outside the 0.10 m reach");
-    world.set_target(0, Target { x_m: 1.095, y_m: 1.0, power: 10.0 });
+    assert_eq!(
+        world.targets_found(),
+        0,
+        "0.105 m is outside the 0.10 m reach"
+    );
+    world.set_target(
+        0,
+        Target {
+            x_m: 1.095,
+            y_m: 1.0,
+            power: 10.0,
+        },
+    );
     world.step(&[VelocityCommand::STOP]).unwrap();
     assert_eq!(world.targets_found(), 1);
     let t = world.targets()[0];
-    assert!((t.x_m - 1.095).abs() > 1e-6 || (t.y_m - 1.0).abs() > 1e-6, "moved");
+    assert!(
+        (t.x_m - 1.095).abs() > 1e-6 || (t.y_m - 1.0).abs() > 1e-6,
+        "moved"
+    );
     assert_eq!(t.power, 10.0);
     // Respawns land inside the arena.
     for k in 0..200 {
         let t = world.targets()[0];
-        assert!((0.0..=4.0).contains(&t.x_m) && (0.0..=4.0).contains(&t.y_m), "{t:?}");
+        assert!(
+            (0.0..=4.0).contains(&t.x_m) && (0.0..=4.0).contains(&t.y_m),
+            "{t:?}"
+        );
         let p = world.pose(0);
-        world.set_target(0, Target { x_m: p.x_m + 0.05, y_m: p.y_m, ..t });
+        world.set_target(
+            0,
+            Target {
+                x_m: p.x_m + 0.05,
+                y_m: p.y_m,
+                ..t
+            },
+        );
         world.step(&[VelocityCommand::STOP]).unwrap();
         assert_eq!(world.targets_found(), 2 + k);
     }
@@ -227,18 +356,53 @@ fn target_within_reach_is_found_counted_and_respawned_inside() {
 fn proximity_sees_walls_and_robots_in_front_only() {
     let mut world = World::new(config(2), 0, 10.0, 14).unwrap();
     let clear = world.config().proximity.clear_value();
-    world.set_pose(0, Pose2 { x_m: 2.0, y_m: 2.0, heading_rad: 0.0 });
-    world.set_pose(1, Pose2 { x_m: 3.0, y_m: 3.0, heading_rad: 0.0 });
+    world.set_pose(
+        0,
+        Pose2 {
+            x_m: 2.0,
+            y_m: 2.0,
+            heading_rad: 0.0,
+        },
+    );
+    world.set_pose(
+        1,
+        Pose2 {
+            x_m: 3.0,
+            y_m: 3.0,
+            heading_rad: 0.0,
+        },
+    );
     assert_eq!(world.proximity(0), [clear; 8]);
     // A robot 0.02 m ahead of the front sensors' rays (centre at 0.035+0.02+0.037 ahead).
-    world.set_pose(1, Pose2 { x_m: 2.0 + 0.035 + 0.02 + 0.037, y_m: 2.0, heading_rad: 0.0 });
+    world.set_pose(
+        1,
+        Pose2 {
+            x_m: 2.0 + 0.035 + 0.02 + 0.037,
+            y_m: 2.0,
+            heading_rad: 0.0,
+        },
+    );
     let p = world.proximity(0);
     assert!(p[0] > 200.0 && p[7] > 200.0, "front sensors {p:?}");
     assert_eq!(p[3], clear);
     assert_eq!(p[4], clear);
     // A wall on the left: ps5 (+90°) sees it, ps2 (−90°) does not.
-    world.set_pose(1, Pose2 { x_m: 3.0, y_m: 3.0, heading_rad: 0.0 });
-    world.set_pose(0, Pose2 { x_m: 2.0, y_m: 4.0 - 0.06, heading_rad: 0.0 });
+    world.set_pose(
+        1,
+        Pose2 {
+            x_m: 3.0,
+            y_m: 3.0,
+            heading_rad: 0.0,
+        },
+    );
+    world.set_pose(
+        0,
+        Pose2 {
+            x_m: 2.0,
+            y_m: 4.0 - 0.06,
+            heading_rad: 0.0,
+        },
+    );
     let p = world.proximity(0);
     assert!(p[5] > 250.0, "ps5 is 0.025 m from the wall: {p:?}");
     assert_eq!(p[2], clear);
@@ -247,9 +411,30 @@ fn proximity_sees_walls_and_robots_in_front_only() {
 #[test]
 fn neighbours_have_range_bearing_and_shared_intensity() {
     let mut world = World::new(config(3), 0, 10.0, 15).unwrap();
-    world.set_pose(0, Pose2 { x_m: 1.0, y_m: 1.0, heading_rad: PI / 2.0 });
-    world.set_pose(1, Pose2 { x_m: 2.0, y_m: 1.0, heading_rad: 0.0 });
-    world.set_pose(2, Pose2 { x_m: 1.0, y_m: 3.5, heading_rad: 0.0 });
+    world.set_pose(
+        0,
+        Pose2 {
+            x_m: 1.0,
+            y_m: 1.0,
+            heading_rad: PI / 2.0,
+        },
+    );
+    world.set_pose(
+        1,
+        Pose2 {
+            x_m: 2.0,
+            y_m: 1.0,
+            heading_rad: 0.0,
+        },
+    );
+    world.set_pose(
+        2,
+        Pose2 {
+            x_m: 1.0,
+            y_m: 3.5,
+            heading_rad: 0.0,
+        },
+    );
     let mut seen = vec![];
     world.for_each_neighbour(0, 1.5, &mut |r| seen.push(r));
     assert_eq!(seen.len(), 1);
@@ -275,8 +460,17 @@ fn neighbours_have_range_bearing_and_shared_intensity() {
 fn same_seed_same_world_different_seed_different_world() {
     let trace = |seed| {
         let mut world = World::new(config(20), 3, 10.0, seed).unwrap();
-        run(&mut world, VelocityCommand { linear_m_s: 0.12, angular_rad_s: 0.3 }, 60.0);
-        (0..20).map(|i| (world.pose(i), world.intensity(i))).collect::<Vec<_>>()
+        run(
+            &mut world,
+            VelocityCommand {
+                linear_m_s: 0.12,
+                angular_rad_s: 0.3,
+            },
+            60.0,
+        );
+        (0..20)
+            .map(|i| (world.pose(i), world.intensity(i)))
+            .collect::<Vec<_>>()
     };
     assert_eq!(trace(7), trace(7));
     assert_ne!(trace(7), trace(8));

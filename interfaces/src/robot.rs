@@ -35,6 +35,9 @@ pub struct EpuckGeometry {
 }
 
 impl Default for EpuckGeometry {
+    // 6.28 rad/s is the Webots e-puck motor's `maxVelocity`, a measured limit that only
+    // happens to be close to 2π.
+    #[allow(clippy::approx_constant)]
     fn default() -> Self {
         let deg = PI / 180.0;
         Self {
@@ -202,7 +205,9 @@ mod tests {
             angular_rad_s: 2.0,
         };
         let w = g.wheel_speeds(cmd);
-        assert!((w.left_rad_s.abs().max(w.right_rad_s.abs()) - 6.28).abs() < 1e-12);
+        assert!(
+            (w.left_rad_s.abs().max(w.right_rad_s.abs()) - g.max_wheel_speed_rad_s).abs() < 1e-12
+        );
         let t = g.twist(w);
         assert!((t.angular_rad_s / t.linear_m_s - 2.0).abs() < 1e-9);
         assert!(t.linear_m_s <= g.max_linear_speed_m_s() + 1e-12);

@@ -2,4 +2,7 @@
 //!
 //! The in-process experiment driver ([`experiment`]) and the `swarm` command line.
 
+pub mod bench;
+pub mod cli;
+pub mod experiment;
 pub mod seeds;

@@ -27,7 +27,12 @@ impl FitnessMeter {
                 reason: "must be finite and > 0",
             });
         }
-        Ok(Self { max_intensity, sum: 0.0, samples: 0, rejected: 0 })
+        Ok(Self {
+            max_intensity,
+            sum: 0.0,
+            samples: 0,
+            rejected: 0,
+        })
     }
 
     /// Add one sample. Non-finite samples are counted as rejected and otherwise ignored;

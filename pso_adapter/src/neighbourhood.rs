@@ -17,8 +17,10 @@ use crate::PsoError;
 /// Serde form (kebab-case): `"global"` or `{ "ring": { "per_side": 5 } }`.
 /// The textual form used by [`FromStr`]/[`Display`](fmt::Display) is
 /// `lbest`, `ibest`, `gbest` or `ring:K`.
+/// Serialised as its string form (`"lbest"`, `"ibest"`, `"gbest"`, `"ring:K"`), so a
+/// configuration file reads `neighbourhood = "ibest"`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+#[serde(try_from = "String", into = "String")]
 pub enum Neighbourhood {
     /// Ring topology with `per_side` neighbours on each side of the particle.
     Ring {
@@ -116,6 +118,20 @@ impl fmt::Display for Neighbourhood {
             Self::Ring { per_side: 5 } => f.write_str("ibest"),
             Self::Ring { per_side } => write!(f, "ring:{per_side}"),
         }
+    }
+}
+
+impl TryFrom<String> for Neighbourhood {
+    type Error = PsoError;
+
+    fn try_from(s: String) -> Result<Self, Self::Error> {
+        s.parse()
+    }
+}
+
+impl From<Neighbourhood> for String {
+    fn from(n: Neighbourhood) -> Self {
+        n.to_string()
     }
 }
 
@@ -232,5 +248,14 @@ mod tests {
             assert_eq!(e, PsoError::InvalidNeighbourhood(bad.to_owned()));
             assert!(e.to_string().contains("ring:K"));
         }
+    }
+
+    #[test]
+    fn serde_uses_the_string_form() {
+        let json = serde_json::to_string(&Neighbourhood::Ring { per_side: 3 }).unwrap();
+        assert_eq!(json, "\"ring:3\"");
+        let back: Neighbourhood = serde_json::from_str("\"ibest\"").unwrap();
+        assert_eq!(back, Neighbourhood::IBEST);
+        assert!(serde_json::from_str::<Neighbourhood>("\"ring:x\"").is_err());
     }
 }

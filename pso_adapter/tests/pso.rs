@@ -464,13 +464,13 @@ fn serde_forms() {
 
     assert_eq!(
         serde_json::to_string(&Neighbourhood::gbest()).unwrap(),
-        r#""global""#
+        r#""gbest""#
     );
     assert_eq!(
         serde_json::to_string(&Neighbourhood::ibest()).unwrap(),
-        r#"{"ring":{"per_side":5}}"#
+        r#""ibest""#
     );
-    let n: Neighbourhood = serde_json::from_str(r#"{"ring":{"per_side":1}}"#).unwrap();
+    let n: Neighbourhood = serde_json::from_str(r#""ring:1""#).unwrap();
     assert_eq!(n, Neighbourhood::lbest());
 
     let st = Particle::new(&p, &mut rng(1)).unwrap().state();

@@ -1,0 +1,13 @@
+//! The in-process experiment driver: configuration, the adaptation loop, and what a run
+//! writes to disk.
+
+pub mod adaptation;
+pub mod config;
+pub mod record;
+pub mod stats;
+
+pub use adaptation::{
+    Adaptation, AdaptationError, Evaluation, EvaluationProfile, IterationOutcome,
+};
+pub use config::{AdaptationConfig, BetweenEvaluations, ConfigError};
+pub use record::{BestParticle, IterationRow, RunRecorder, Summary};

@@ -1,0 +1,275 @@
+//! One in-process adaptation run (§4.1): every robot evaluates its own particle, all in the
+//! same arena at the same time, two evaluations per PSO iteration. No I/O here: the caller
+//! ([`crate::cli`], the reproduction grid) decides what to print and store.
+
+use epuck_interfaces::robot::VelocityCommand;
+use epuck_search::{ChemotaxisController, PARAM_COUNT, SearchParams};
+use epuck_sim::World;
+use pso_adapter::{FitnessMeter, Swarm};
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+use std::time::{Duration, Instant};
+
+use super::config::{AdaptationConfig, BetweenEvaluations, ConfigError};
+use super::stats::mean_and_sem;
+use crate::seeds::{Stream, derive};
+
+/// Where the wall time of evaluations went (see [`Adaptation::evaluate_profiled`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EvaluationProfile {
+    /// Observations, fitness samples and controller steps of all robots.
+    pub controllers: Duration,
+    /// `World::step`: kinematics, contacts, targets, sensors.
+    pub world: Duration,
+}
+
+/// What one evaluation measured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Evaluation {
+    /// Individual fitness per robot (§4.1): mean perceived intensity / 255, in [0, 1].
+    pub individual: Vec<f64>,
+    /// Group fitness (§4.1): targets found by all robots during this evaluation.
+    pub targets_found: u64,
+    /// Intensity samples the fitness meters rejected as non-finite (should stay 0).
+    pub rejected_samples: u64,
+}
+
+impl Evaluation {
+    /// Mean and standard error of the individual fitness over the robots.
+    pub fn individual_mean_sem(&self) -> (f64, f64) {
+        mean_and_sem(&self.individual)
+    }
+}
+
+/// One completed PSO iteration: the two evaluations and where the swarm stands after it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IterationOutcome {
+    /// 0-based iteration.
+    pub iteration: usize,
+    /// Index of the scenario phase that was active.
+    pub phase: usize,
+    /// The re-evaluation of every personal best (run first, Pugh's order).
+    pub personal_best: Evaluation,
+    /// The evaluation of every new position.
+    pub new_position: Evaluation,
+    /// The search parameters each robot ran for its new-position evaluation.
+    pub new_position_params: Vec<SearchParams>,
+    /// Index and running-mean fitness of the best personal best after this iteration.
+    pub best_particle: usize,
+    pub best_personal_best_fitness: f64,
+    /// Simulated time at the end of the iteration.
+    pub sim_time_s: f64,
+}
+
+/// Why a run stopped with an error. Configuration errors are caught by
+/// [`Adaptation::new`]; the others mean a bug or a non-finite value from the world.
+#[derive(Debug, thiserror::Error)]
+pub enum AdaptationError {
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error(transparent)]
+    Sim(#[from] epuck_sim::SimError),
+    #[error(transparent)]
+    Pso(#[from] pso_adapter::PsoError),
+    #[error(transparent)]
+    Params(#[from] epuck_search::ParamError),
+    #[error("robot {robot} measured no valid intensity sample during an evaluation")]
+    NoSamples { robot: usize },
+    #[error("expected {expected} parameter sets (one per robot), got {got}")]
+    ParamCount { expected: usize, got: usize },
+}
+
+/// The state of one in-process adaptation run.
+pub struct Adaptation {
+    config: AdaptationConfig,
+    world: World,
+    controllers: Vec<ChemotaxisController>,
+    controller_rngs: Vec<Pcg64Mcg>,
+    swarm: Swarm<Pcg64Mcg>,
+    meters: Vec<FitnessMeter>,
+    commands: Vec<VelocityCommand>,
+    iteration: usize,
+    phase: usize,
+}
+
+impl Adaptation {
+    /// Validate the configuration, place robots and targets, initialise the particles.
+    pub fn new(config: AdaptationConfig) -> Result<Self, AdaptationError> {
+        config.validate()?;
+        let n = config.world.robots;
+        let seed = config.seed;
+        let phase = config.scenario.phase_index_at(0);
+        let first = &config.scenario.phases[phase];
+        let world = World::new(
+            config.world.clone(),
+            first.targets,
+            first.power,
+            derive(seed, Stream::World, 0),
+        )?;
+        let rngs = |stream| {
+            (0..n as u64)
+                .map(|i| Pcg64Mcg::seed_from_u64(derive(seed, stream, i)))
+                .collect::<Vec<_>>()
+        };
+        let swarm = Swarm::new(
+            config.pso.clone(),
+            config.neighbourhood,
+            n,
+            rngs(Stream::Particle),
+        )?;
+        let controller_config = config.controller_config();
+        // Placeholder parameters: every evaluation sets each robot's own.
+        let start = config.param_ranges.scale(&[0.5; PARAM_COUNT])?;
+        let meter = FitnessMeter::new(config.world.emission.max_intensity)?;
+        Ok(Self {
+            controllers: vec![ChemotaxisController::new(controller_config, start); n],
+            controller_rngs: rngs(Stream::Controller),
+            meters: vec![meter; n],
+            commands: vec![VelocityCommand::STOP; n],
+            world,
+            swarm,
+            iteration: 0,
+            phase,
+            config,
+        })
+    }
+
+    pub fn config(&self) -> &AdaptationConfig {
+        &self.config
+    }
+
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    pub fn swarm(&self) -> &Swarm<Pcg64Mcg> {
+        &self.swarm
+    }
+
+    /// Iterations completed so far.
+    pub fn iteration(&self) -> usize {
+        self.iteration
+    }
+
+    /// Whether every configured iteration has run.
+    pub fn is_done(&self) -> bool {
+        self.iteration >= self.config.iterations
+    }
+
+    /// Scale normalised particle positions to search parameters (clamped to [0, 1] first,
+    /// §4.1).
+    pub fn scale(&self, normalised: &[Vec<f64>]) -> Result<Vec<SearchParams>, AdaptationError> {
+        normalised
+            .iter()
+            .map(|p| Ok(self.config.param_ranges.scale(p)?))
+            .collect()
+    }
+
+    /// Run one evaluation of `evaluation_s` with robot `i` running `params[i]`.
+    ///
+    /// Every controller is reset first; with [`BetweenEvaluations::Respawn`] robots and
+    /// targets are re-placed. Individual fitness samples the intensity each robot observes
+    /// at each control step (1875 samples for 120 s at 64 ms).
+    pub fn evaluate(&mut self, params: &[SearchParams]) -> Result<Evaluation, AdaptationError> {
+        self.evaluate_inner::<false>(params, &mut EvaluationProfile::default())
+    }
+
+    /// [`evaluate`](Self::evaluate), also timing the controllers (observation, fitness
+    /// sample, controller step) apart from the world step. The clock reads cost ≈ 2 × 1875
+    /// × 25 ns per evaluation; results are identical to `evaluate`.
+    pub fn evaluate_profiled(
+        &mut self,
+        params: &[SearchParams],
+        profile: &mut EvaluationProfile,
+    ) -> Result<Evaluation, AdaptationError> {
+        self.evaluate_inner::<true>(params, profile)
+    }
+
+    fn evaluate_inner<const PROFILE: bool>(
+        &mut self,
+        params: &[SearchParams],
+        profile: &mut EvaluationProfile,
+    ) -> Result<Evaluation, AdaptationError> {
+        let n = self.controllers.len();
+        if params.len() != n {
+            return Err(AdaptationError::ParamCount {
+                expected: n,
+                got: params.len(),
+            });
+        }
+        if self.config.between_evaluations == BetweenEvaluations::Respawn {
+            self.world.place_robots()?;
+            let phase = &self.config.scenario.phases[self.phase];
+            self.world.set_targets(phase.targets, phase.power)?;
+        }
+        for ((ctrl, meter), p) in self
+            .controllers
+            .iter_mut()
+            .zip(&mut self.meters)
+            .zip(params)
+        {
+            ctrl.set_params(*p);
+            ctrl.reset();
+            meter.reset();
+        }
+        let found_before = self.world.targets_found();
+        for _ in 0..self.config.steps_per_evaluation() {
+            let t0 = PROFILE.then(Instant::now);
+            for i in 0..n {
+                let robot = self.world.robot(i);
+                let obs = robot.observe();
+                self.meters[i].record(obs.intensity);
+                self.commands[i] = self.controllers[i].step(&obs, &mut self.controller_rngs[i]);
+            }
+            let t1 = PROFILE.then(Instant::now);
+            self.world.step(&self.commands)?;
+            if let (Some(t0), Some(t1)) = (t0, t1) {
+                profile.controllers += t1 - t0;
+                profile.world += t1.elapsed();
+            }
+        }
+        let individual = self
+            .meters
+            .iter()
+            .enumerate()
+            .map(|(robot, m)| m.fitness().ok_or(AdaptationError::NoSamples { robot }))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Evaluation {
+            individual,
+            targets_found: self.world.targets_found() - found_before,
+            rejected_samples: self.meters.iter().map(FitnessMeter::rejected).sum(),
+        })
+    }
+
+    /// One PSO iteration: apply the scenario phase, re-evaluate every personal best, evaluate
+    /// every new position, then let the swarm move (§4.1, Pugh's noise-resistant PSO). At
+    /// iteration 0 the personal best is the initial position, so it is evaluated twice.
+    pub fn run_iteration(&mut self) -> Result<IterationOutcome, AdaptationError> {
+        let phase = self.config.scenario.phase_index_at(self.iteration);
+        if phase != self.phase {
+            let p = &self.config.scenario.phases[phase];
+            self.world.set_targets(p.targets, p.power)?;
+            self.phase = phase;
+        }
+        let pbest_params = self.scale(&self.swarm.evaluation_personal_bests())?;
+        let personal_best = self.evaluate(&pbest_params)?;
+        let new_position_params = self.scale(&self.swarm.evaluation_positions())?;
+        let new_position = self.evaluate(&new_position_params)?;
+        self.swarm
+            .step(&personal_best.individual, &new_position.individual)?;
+        let (best_particle, best) = self.swarm.best_particle();
+        let outcome = IterationOutcome {
+            iteration: self.iteration,
+            phase,
+            best_personal_best_fitness: best.personal_best_fitness(),
+            best_particle,
+            personal_best,
+            new_position,
+            new_position_params,
+            sim_time_s: self.world.time_s(),
+        };
+        self.iteration += 1;
+        Ok(outcome)
+    }
+}

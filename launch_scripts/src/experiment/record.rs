@@ -1,0 +1,172 @@
+//! What a run leaves on disk: one CSV row per iteration, flushed as soon as the iteration
+//! ends, and a JSON summary rewritten atomically after every iteration, so a crash loses at
+//! most the iteration in progress and never leaves a half-written summary.
+
+use std::fs::{self, File};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use epuck_search::SearchParams;
+use serde::{Deserialize, Serialize};
+
+use super::adaptation::IterationOutcome;
+use super::config::AdaptationConfig;
+use super::stats::mean_and_sem;
+
+/// One row of `iterations.csv`. Both evaluations of the iteration are reported; the
+/// paper's curves (Fig. 2, 4) do not say which one they plot, see the README.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IterationRow {
+    pub iteration: usize,
+    pub phase: usize,
+    pub targets: usize,
+    pub power: f64,
+    pub sim_time_s: f64,
+    /// Individual fitness of the personal-best re-evaluation: mean and standard error over
+    /// the robots.
+    pub pbest_fitness_mean: f64,
+    pub pbest_fitness_sem: f64,
+    /// Group fitness (targets found) of the personal-best re-evaluation.
+    pub pbest_targets_found: u64,
+    pub new_fitness_mean: f64,
+    pub new_fitness_sem: f64,
+    pub new_targets_found: u64,
+    /// The best running-mean personal-best fitness in the swarm after this iteration.
+    pub best_pbest_fitness: f64,
+    pub best_particle: usize,
+    /// Mean over robots of the parameters run in the new-position evaluation.
+    pub step_size_m_mean: f64,
+    pub rl_range_m_mean: f64,
+    pub cw_limit_rad_mean: f64,
+    pub ccw_limit_rad_mean: f64,
+    /// Non-finite intensity samples rejected by the fitness meters in both evaluations.
+    pub rejected_samples: u64,
+}
+
+impl IterationRow {
+    pub fn new(outcome: &IterationOutcome, config: &AdaptationConfig) -> Self {
+        let (pbest_fitness_mean, pbest_fitness_sem) = outcome.personal_best.individual_mean_sem();
+        let (new_fitness_mean, new_fitness_sem) = outcome.new_position.individual_mean_sem();
+        let phase = &config.scenario.phases[outcome.phase];
+        let mean_of = |f: fn(&SearchParams) -> f64| {
+            mean_and_sem(
+                &outcome
+                    .new_position_params
+                    .iter()
+                    .map(f)
+                    .collect::<Vec<_>>(),
+            )
+            .0
+        };
+        Self {
+            iteration: outcome.iteration,
+            phase: outcome.phase,
+            targets: phase.targets,
+            power: phase.power,
+            sim_time_s: outcome.sim_time_s,
+            pbest_fitness_mean,
+            pbest_fitness_sem,
+            pbest_targets_found: outcome.personal_best.targets_found,
+            new_fitness_mean,
+            new_fitness_sem,
+            new_targets_found: outcome.new_position.targets_found,
+            best_pbest_fitness: outcome.best_personal_best_fitness,
+            best_particle: outcome.best_particle,
+            step_size_m_mean: mean_of(|p| p.step_size_m),
+            rl_range_m_mean: mean_of(|p| p.rl_range_m),
+            cw_limit_rad_mean: mean_of(|p| p.cw_limit_rad),
+            ccw_limit_rad_mean: mean_of(|p| p.ccw_limit_rad),
+            rejected_samples: outcome.personal_best.rejected_samples
+                + outcome.new_position.rejected_samples,
+        }
+    }
+}
+
+/// The best particle at the end of a run (or at the last completed iteration).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BestParticle {
+    pub index: usize,
+    /// Normalised personal best as stored (may lie outside [0, 1]).
+    pub personal_best: Vec<f64>,
+    /// What the robot runs: clamped and scaled.
+    pub params: SearchParams,
+    pub fitness: f64,
+    pub evaluations: u32,
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    pub tool: String,
+    pub config: AdaptationConfig,
+    pub completed_iterations: usize,
+    pub complete: bool,
+    pub wall_time_s: f64,
+    pub best_particle: Option<BestParticle>,
+    /// The error that stopped the run, if any.
+    pub error: Option<String>,
+}
+
+/// Writes `path` atomically: a temporary file in the same directory, fsync, rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .with_context(|| format!("{} is not a file path", path.display()))?;
+    let tmp = dir.join(format!(".{}.tmp", name.to_string_lossy()));
+    let mut f = File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+    f.write_all(bytes)?;
+    f.sync_all()?;
+    fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
+    Ok(())
+}
+
+/// The files of one run directory.
+pub struct RunRecorder {
+    dir: PathBuf,
+    csv: csv::Writer<BufWriter<File>>,
+}
+
+impl RunRecorder {
+    pub const ITERATIONS_CSV: &'static str = "iterations.csv";
+    pub const SUMMARY_JSON: &'static str = "summary.json";
+    pub const CONFIG_TOML: &'static str = "config.toml";
+
+    /// Create `dir` (and parents) and start a run there. Refuses a directory that already
+    /// holds a run unless `overwrite`.
+    pub fn create(dir: &Path, config: &AdaptationConfig, overwrite: bool) -> Result<Self> {
+        let csv_path = dir.join(Self::ITERATIONS_CSV);
+        if !overwrite && (csv_path.exists() || dir.join(Self::SUMMARY_JSON).exists()) {
+            anyhow::bail!(
+                "{} already holds a run; choose another --out or pass --force to overwrite it",
+                dir.display()
+            );
+        }
+        fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        write_atomic(&dir.join(Self::CONFIG_TOML), config.to_toml().as_bytes())?;
+        let file =
+            File::create(&csv_path).with_context(|| format!("creating {}", csv_path.display()))?;
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            csv: csv::Writer::from_writer(BufWriter::new(file)),
+        })
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Append one iteration and flush it to the file.
+    pub fn append(&mut self, row: &IterationRow) -> Result<()> {
+        self.csv.serialize(row)?;
+        self.csv.flush()?;
+        Ok(())
+    }
+
+    /// Rewrite the summary (atomically).
+    pub fn write_summary(&self, summary: &Summary) -> Result<()> {
+        let json = serde_json::to_vec_pretty(summary)?;
+        write_atomic(&self.dir.join(Self::SUMMARY_JSON), &json)
+    }
+}

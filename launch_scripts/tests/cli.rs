@@ -1,0 +1,152 @@
+//! The `swarm` binary end to end: files written, determinism of the CSV, clear errors.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn swarm(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_swarm"))
+        .args(args)
+        .output()
+        .expect("run swarm")
+}
+
+/// A small but complete adaptation: 12 robots, 3 iterations of 10-s evaluations.
+fn small_run(out: &Path, seed: &str, extra: &[&str]) -> String {
+    let out_s = out.to_str().unwrap();
+    let mut args = vec![
+        "adapt",
+        "--robots",
+        "12",
+        "--iterations",
+        "3",
+        "--evaluation-s",
+        "10",
+        "--seed",
+        seed,
+        "--quiet",
+        "--out",
+        out_s,
+    ];
+    args.extend_from_slice(extra);
+    let o = swarm(&args);
+    assert!(
+        o.status.success(),
+        "swarm adapt failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    std::fs::read_to_string(out.join("iterations.csv")).unwrap()
+}
+
+#[test]
+fn adapt_writes_csv_summary_and_config() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let csv = small_run(&out, "7", &["--scenario", "non-static"]);
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    for col in [
+        "iteration",
+        "pbest_fitness_mean",
+        "pbest_fitness_sem",
+        "pbest_targets_found",
+        "new_fitness_mean",
+        "new_fitness_sem",
+        "new_targets_found",
+    ] {
+        assert!(
+            header.split(',').any(|c| c == col),
+            "missing {col}: {header}"
+        );
+    }
+    assert_eq!(lines.count(), 3);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["complete"], true);
+    assert_eq!(summary["completed_iterations"], 3);
+    assert_eq!(summary["config"]["seed"], 7);
+    assert_eq!(summary["config"]["scenario"]["name"], "non-static");
+    assert_eq!(summary["config"]["world"]["robots"], 12);
+    // The written config reproduces the run.
+    let again = dir.path().join("again");
+    let config = out.join("config.toml");
+    let csv2 = small_run(&again, "7", &["--config", config.to_str().unwrap()]);
+    assert_eq!(csv, csv2);
+}
+
+#[test]
+fn same_seed_identical_csv_different_seed_differs() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = small_run(&dir.path().join("a"), "42", &[]);
+    let b = small_run(&dir.path().join("b"), "42", &[]);
+    let c = small_run(&dir.path().join("c"), "43", &[]);
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+    let r = small_run(
+        &dir.path().join("r"),
+        "42",
+        &["--between-evaluations", "respawn"],
+    );
+    assert_ne!(a, r);
+}
+
+#[test]
+fn existing_output_is_refused_without_force() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    small_run(&out, "1", &[]);
+    let o = swarm(&["adapt", "--iterations", "1", "--out", out.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
+    small_run(&out, "1", &["--force"]);
+}
+
+#[test]
+fn bad_input_is_a_clear_error_not_a_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "iterations = \"many\"\n").unwrap();
+    let out = dir.path().join("x");
+    let out = out.to_str().unwrap();
+    for (args, needle) in [
+        (
+            vec!["adapt", "--neighbourhood", "best", "--out", out],
+            "neighbourhood",
+        ),
+        (
+            vec!["adapt", "--scenario", "windy", "--out", out],
+            "scenario",
+        ),
+        (
+            vec!["adapt", "--evaluation-s", "nan", "--out", out],
+            "evaluation_s",
+        ),
+        (vec!["adapt", "--robots", "0", "--out", out], "robots"),
+        (
+            vec!["adapt", "--config", bad.to_str().unwrap(), "--out", out],
+            "bad.toml",
+        ),
+        (
+            vec!["adapt", "--config", "/no/such/file.toml", "--out", out],
+            "reading",
+        ),
+    ] {
+        let o = swarm(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(
+            o.status.code(),
+            Some(if args[1] == "--neighbourhood" { 2 } else { 1 }),
+            "{args:?}: {err}"
+        );
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn config_prints_a_valid_default_toml() {
+    let o = swarm(&["config"]);
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    let c = launch_scripts::experiment::AdaptationConfig::from_toml(&text).unwrap();
+    assert_eq!(c, launch_scripts::experiment::AdaptationConfig::default());
+}

@@ -1,0 +1,85 @@
+//! Whole-system checks of the in-process adaptation (world + controller + PSO).
+
+use launch_scripts::experiment::{Adaptation, AdaptationConfig, IterationOutcome};
+use pso_adapter::Neighbourhood;
+
+fn run(config: AdaptationConfig) -> Vec<IterationOutcome> {
+    let mut a = Adaptation::new(config).unwrap();
+    let mut out = Vec::new();
+    while !a.is_done() {
+        out.push(a.run_iteration().unwrap());
+    }
+    out
+}
+
+fn mean(v: impl Iterator<Item = f64>) -> f64 {
+    let v: Vec<f64> = v.collect();
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// §4.1 claims that adaptation raises individual fitness. With the paper's set-up (50
+/// robots, 120-s evaluations) and gbest, 40 iterations must raise the mean new-position
+/// fitness of the last 10 iterations over the first 10 by at least 5 % (one seed; the
+/// 250-run statistics are `swarm reproduce`'s job). A PSO that ignores fitness, a
+/// controller that ignores the gradient, or a broken emission model fails this.
+#[test]
+fn adaptation_raises_individual_fitness() {
+    let config = AdaptationConfig {
+        iterations: 40,
+        neighbourhood: Neighbourhood::GBEST,
+        seed: 3,
+        ..AdaptationConfig::default()
+    };
+    let out = run(config);
+    let fit = |o: &IterationOutcome| o.new_position.individual_mean_sem().0;
+    let first = mean(out[..10].iter().map(fit));
+    let last = mean(out[30..].iter().map(fit));
+    assert!(
+        last > 1.05 * first,
+        "first 10: {first:.4}, last 10: {last:.4}"
+    );
+    // Every sample was valid and the simulated clock advanced 2 × 120 s per iteration.
+    assert!(
+        out.iter()
+            .all(|o| o.personal_best.rejected_samples == 0 && o.new_position.rejected_samples == 0)
+    );
+    assert!((out[39].sim_time_s - 40.0 * 240.0).abs() < 1e-6);
+}
+
+/// Two runs with one seed are identical to the last bit; another seed differs.
+#[test]
+fn runs_are_deterministic_per_seed() {
+    let config = |seed| {
+        let mut c = AdaptationConfig {
+            iterations: 3,
+            evaluation_s: 20.0,
+            seed,
+            ..AdaptationConfig::default()
+        };
+        c.world.robots = 20;
+        c
+    };
+    let a = run(config(5));
+    assert_eq!(a, run(config(5)));
+    assert_ne!(a, run(config(6)));
+}
+
+/// The non-static scenario (§5) switches from 3 targets of power 3 to 10 of power 10 at
+/// iteration 50; here moved to iteration 2 so the switch happens in a short run.
+#[test]
+fn scenario_phases_switch_targets() {
+    let mut config = AdaptationConfig {
+        iterations: 4,
+        evaluation_s: 30.0,
+        scenario: epuck_sim::Scenario::paper_non_static(),
+        ..AdaptationConfig::default()
+    };
+    config.scenario.phases[1].from_iteration = 2;
+    let mut a = Adaptation::new(config).unwrap();
+    for expected in [(0, 3, 3.0), (0, 3, 3.0), (1, 10, 10.0), (1, 10, 10.0)] {
+        let o = a.run_iteration().unwrap();
+        let targets = a.world().targets();
+        assert_eq!((o.phase, targets.len()), (expected.0, expected.1));
+        assert!(targets.iter().all(|t| t.power == expected.2));
+    }
+}
