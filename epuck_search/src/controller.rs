@@ -3,7 +3,7 @@
 use crate::config::{ConfigError, ControllerConfig};
 use crate::params::{ParamError, SearchParams};
 use epuck_interfaces::robot::{
-    NeighbourReading, Observation, Pose2, ProximityReadings, VelocityCommand, wrap_angle,
+    Observation, PROXIMITY_SENSORS, Pose2, ProximityReadings, VelocityCommand, wrap_angle,
 };
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
@@ -64,6 +64,34 @@ pub enum ControllerError {
     Params(#[from] ParamError),
 }
 
+/// Which way a proximity sensor looks, relative to the heading.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum SensorSide {
+    /// Mounted more than 90° from the heading: cannot see what we drive into.
+    Rear,
+    /// Within 90° on the right (clockwise, negative angles).
+    Right,
+    /// Within 90° on the left.
+    Left,
+    /// Exactly ahead: counts for "blocked" but for neither side.
+    Ahead,
+}
+
+impl SensorSide {
+    fn of(angle_rad: f64) -> Self {
+        let angle = wrap_angle(angle_rad);
+        if angle.is_nan() || angle.abs() > FRAC_PI_2 + 1e-9 {
+            Self::Rear
+        } else if angle < 0.0 {
+            Self::Right
+        } else if angle > 0.0 {
+            Self::Left
+        } else {
+            Self::Ahead
+        }
+    }
+}
+
 /// What the controller remembers about the step in progress.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct StepMemory {
@@ -79,6 +107,9 @@ struct StepMemory {
 #[derive(Debug, Clone)]
 pub struct ChemotaxisController {
     config: ControllerConfig,
+    /// Where each proximity sensor looks, from `config.proximity_angles_rad` (computed once:
+    /// the avoidance check runs every control step).
+    sensor_sides: [SensorSide; PROXIMITY_SENSORS],
     params: SearchParams,
     phase: Phase,
     bearing_rad: f64,
@@ -110,6 +141,7 @@ impl ChemotaxisController {
     /// [`step`](Self::step) panic, they only make the behaviour meaningless.
     pub fn new(config: ControllerConfig, params: SearchParams) -> Self {
         Self {
+            sensor_sides: config.proximity_angles_rad.map(SensorSide::of),
             config,
             params,
             phase: Phase::Forward,
@@ -228,7 +260,10 @@ impl ChemotaxisController {
             Some(m) => {
                 // Turning in place adds (almost) nothing; drift during a turn, e.g. when
                 // pushed by another robot, counts as travel like any other odometry motion.
-                m.travelled_m += (pose.x_m - m.last_pose.x_m).hypot(pose.y_m - m.last_pose.y_m);
+                let (dx, dy) = (pose.x_m - m.last_pose.x_m, pose.y_m - m.last_pose.y_m);
+                // Not `hypot`: its overflow care costs ≈ 10 % of a whole evaluation, and
+                // odometry steps are millimetres.
+                m.travelled_m += (dx * dx + dy * dy).sqrt();
                 m.last_pose = pose;
             }
         }
@@ -273,22 +308,20 @@ impl ChemotaxisController {
     /// §3 collaboration: head for the best neighbour within `RL_RANGE` that perceives more
     /// than we do, else a uniform random bearing in the arc behind us.
     fn choose_bearing<R: Rng + ?Sized>(&mut self, obs: &Observation, rng: &mut R) -> Decision {
-        let own = obs.intensity;
         let rl_range = self.params.rl_range_m;
-        let mut best: Option<NeighbourReading> = None;
-        obs.neighbours.for_each_within(rl_range, &mut |r| {
-            // The sensor promises `range <= max`; re-checking costs nothing and keeps a
-            // sloppy sensor from widening RL_RANGE. Non-finite readings are unusable.
-            let usable = r.range_m <= rl_range
-                && r.range_m.is_finite()
-                && r.bearing_rad.is_finite()
-                && r.intensity.is_finite();
-            // Strictly higher than our own *current* intensity; strictly higher than the
-            // best so far, so ties go to the first robot reported.
-            if usable && r.intensity > own && best.is_none_or(|b| r.intensity > b.intensity) {
-                best = Some(r);
-            }
-        });
+        // Strictly higher than our own *current* intensity; ties go to the first robot
+        // reported. The sensor promises `range <= max`; re-checking costs nothing and keeps
+        // a sloppy sensor from widening RL_RANGE.
+        let best = obs
+            .neighbours
+            .brightest_within(rl_range, obs.intensity)
+            .filter(|r| {
+                r.range_m <= rl_range
+                    && r.range_m.is_finite()
+                    && r.bearing_rad.is_finite()
+                    && r.intensity.is_finite()
+                    && r.intensity > obs.intensity
+            });
         let heading = obs.pose.heading_rad;
         if let Some(n) = best {
             self.stats.toward_neighbour += 1;
@@ -378,17 +411,14 @@ impl ChemotaxisController {
     fn front_obstacle(&self, proximity: &ProximityReadings) -> Option<(f64, f64)> {
         let mut blocked = false;
         let (mut right, mut left) = (0.0, 0.0);
-        for (&reading, &angle) in proximity.iter().zip(&self.config.proximity_angles_rad) {
-            let angle = wrap_angle(angle);
-            if angle.abs() > FRAC_PI_2 + 1e-9 {
-                continue;
+        for (&reading, &side) in proximity.iter().zip(&self.sensor_sides) {
+            match side {
+                SensorSide::Rear => continue,
+                SensorSide::Right => right += reading,
+                SensorSide::Left => left += reading,
+                SensorSide::Ahead => {}
             }
             blocked |= reading > self.config.obstacle_threshold;
-            if angle < 0.0 {
-                right += reading;
-            } else if angle > 0.0 {
-                left += reading;
-            }
         }
         blocked.then_some((right, left))
     }

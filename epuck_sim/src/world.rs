@@ -51,6 +51,9 @@ pub struct World {
     x: Vec<f64>,
     y: Vec<f64>,
     heading: Vec<f64>,
+    /// `(cos, sin)` of `heading`, kept in step with it: integration and the IR rays need
+    /// them every step, and robots driving straight do not change them.
+    heading_dir: Vec<(f64, f64)>,
     wheels: Vec<WheelSpeeds>,
     intensity: Vec<f64>,
     proximity: Vec<ProximityReadings>,
@@ -117,6 +120,7 @@ impl World {
             x: vec![0.0; n],
             y: vec![0.0; n],
             heading: vec![0.0; n],
+            heading_dir: vec![(1.0, 0.0); n],
             wheels: vec![
                 WheelSpeeds {
                     left_rad_s: 0.0,
@@ -168,6 +172,7 @@ impl World {
                     self.heading[i] = self
                         .rng
                         .random_range(-std::f64::consts::PI..std::f64::consts::PI);
+                    self.heading_dir[i] = (self.heading[i].cos(), self.heading[i].sin());
                     placed = true;
                     break;
                 }
@@ -228,6 +233,7 @@ impl World {
                 &mut self.x[i],
                 &mut self.y[i],
                 &mut self.heading[i],
+                &mut self.heading_dir[i],
                 twist,
                 dt,
             );
@@ -371,7 +377,7 @@ impl World {
             if x > wall_reach && x < w - wall_reach && y > wall_reach && y < h - wall_reach {
                 continue;
             }
-            let (c, s) = (self.heading[i].cos(), self.heading[i].sin());
+            let (c, s) = self.heading_dir[i];
             for (k, &(lc, ls)) in self.sensor_dirs.iter().enumerate() {
                 let (dx, dy) = (c * lc - s * ls, s * lc + c * ls);
                 let (ox, oy) = (
@@ -400,7 +406,7 @@ impl World {
         for &(a, b) in self.broad_phase.pairs() {
             let (a, b) = (a as usize, b as usize);
             for (me, other) in [(a, b), (b, a)] {
-                let (c, s) = (self.heading[me].cos(), self.heading[me].sin());
+                let (c, s) = self.heading_dir[me];
                 for (k, &(lc, ls)) in self.sensor_dirs.iter().enumerate() {
                     let (dx, dy) = (c * lc - s * ls, s * lc + c * ls);
                     let ox = self.x[me] + dx * g.proximity_mount_radius_m;
@@ -489,6 +495,7 @@ impl World {
         self.x[i] = pose.x_m.clamp(r, self.config.arena.width_m - r);
         self.y[i] = pose.y_m.clamp(r, self.config.arena.height_m - r);
         self.heading[i] = wrap_angle(pose.heading_rad);
+        self.heading_dir[i] = (self.heading[i].cos(), self.heading[i].sin());
         self.broad_phase.update(
             &self.x,
             &self.y,
@@ -524,7 +531,7 @@ impl World {
             return;
         }
         let range2 = range * range;
-        let (x, y, h) = (self.x[i], self.y[i], self.heading[i]);
+        let (x, y) = (self.x[i], self.y[i]);
         for j in 0..self.x.len() {
             if j == i {
                 continue;
@@ -532,29 +539,77 @@ impl World {
             let (dx, dy) = (self.x[j] - x, self.y[j] - y);
             let d2 = dx * dx + dy * dy;
             if d2 <= range2 {
-                visit(NeighbourReading {
-                    range_m: d2.sqrt(),
-                    bearing_rad: wrap_angle(dy.atan2(dx) - h),
-                    intensity: self.intensity[j],
-                });
+                visit(self.reading(i, j, dx, dy, d2));
             }
+        }
+    }
+
+    /// [`NeighbourSensor::brightest_within`] for robot `i`, with the same choice as the
+    /// trait's default (strictly highest intensity above `above_intensity`, first index on
+    /// ties) but a bearing computed only for the winner.
+    pub fn brightest_neighbour(
+        &self,
+        i: usize,
+        max_range_m: f64,
+        above_intensity: f64,
+    ) -> Option<NeighbourReading> {
+        let range = max_range_m.min(self.config.range_and_bearing.range_m);
+        if range.is_nan() || range < 0.0 {
+            return None;
+        }
+        let range2 = range * range;
+        let (x, y) = (self.x[i], self.y[i]);
+        let mut best: Option<(usize, f64)> = None;
+        for j in 0..self.x.len() {
+            let floor = best.map_or(above_intensity, |(_, b)| b);
+            if j != i && self.intensity[j] > floor {
+                let (dx, dy) = (self.x[j] - x, self.y[j] - y);
+                if dx * dx + dy * dy <= range2 {
+                    best = Some((j, self.intensity[j]));
+                }
+            }
+        }
+        best.map(|(j, _)| {
+            let (dx, dy) = (self.x[j] - x, self.y[j] - y);
+            self.reading(i, j, dx, dy, dx * dx + dy * dy)
+        })
+    }
+
+    fn reading(&self, i: usize, j: usize, dx: f64, dy: f64, d2: f64) -> NeighbourReading {
+        NeighbourReading {
+            range_m: d2.sqrt(),
+            bearing_rad: wrap_angle(dy.atan2(dx) - self.heading[i]),
+            intensity: self.intensity[j],
         }
     }
 }
 
 /// Exact differential-drive motion over `dt` at constant twist (an arc, or a line).
-fn integrate(x: &mut f64, y: &mut f64, heading: &mut f64, twist: VelocityCommand, dt: f64) {
+fn integrate(
+    x: &mut f64,
+    y: &mut f64,
+    heading: &mut f64,
+    dir: &mut (f64, f64),
+    twist: VelocityCommand,
+    dt: f64,
+) {
     let (v, w) = (twist.linear_m_s, twist.angular_rad_s);
-    let h0 = *heading;
+    let (c0, s0) = *dir;
     if w.abs() < 1e-9 {
-        *x += v * h0.cos() * dt;
-        *y += v * h0.sin() * dt;
-    } else {
-        let h1 = h0 + w * dt;
-        *x += v / w * (h1.sin() - h0.sin());
-        *y -= v / w * (h1.cos() - h0.cos());
+        *x += v * c0 * dt;
+        *y += v * s0 * dt;
+        if w == 0.0 {
+            return;
+        }
     }
-    *heading = wrap_angle(h0 + w * dt);
+    let h1 = wrap_angle(*heading + w * dt);
+    let (s1, c1) = h1.sin_cos();
+    if w.abs() >= 1e-9 {
+        *x += v / w * (s1 - s0);
+        *y -= v / w * (c1 - c0);
+    }
+    *heading = h1;
+    *dir = (c1, s1);
 }
 
 /// Distance along a unit ray from (ox, oy) to a disc, if it hits within the ray's forward
@@ -604,5 +659,10 @@ impl NeighbourSensor for RobotView<'_> {
     fn for_each_within(&self, max_range_m: f64, visit: &mut dyn FnMut(NeighbourReading)) {
         self.world
             .for_each_neighbour(self.index, max_range_m, visit);
+    }
+
+    fn brightest_within(&self, max_range_m: f64, above_intensity: f64) -> Option<NeighbourReading> {
+        self.world
+            .brightest_neighbour(self.index, max_range_m, above_intensity)
     }
 }

@@ -475,3 +475,37 @@ fn same_seed_same_world_different_seed_different_world() {
     assert_eq!(trace(7), trace(7));
     assert_ne!(trace(7), trace(8));
 }
+
+/// A sensor that only has `for_each_within`, so `brightest_within` is the trait's default.
+struct Listed(Vec<epuck_interfaces::robot::NeighbourReading>);
+
+impl epuck_interfaces::robot::NeighbourSensor for Listed {
+    fn for_each_within(
+        &self,
+        max_range_m: f64,
+        visit: &mut dyn FnMut(epuck_interfaces::robot::NeighbourReading),
+    ) {
+        self.0.as_slice().for_each_within(max_range_m, visit)
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+    /// The world's fast brightest-neighbour query picks exactly what the trait's generic
+    /// definition picks from the full list of readings.
+    #[test]
+    fn brightest_neighbour_matches_the_generic_definition(
+        seed in any::<u64>(), robots in 2usize..60, range in 0.0f64..5.0, above in 0.0f64..40.0,
+    ) {
+        use epuck_interfaces::robot::NeighbourSensor;
+        let mut world = World::new(config(robots), 3, 10.0, seed).unwrap();
+        run(&mut world, VelocityCommand { linear_m_s: 0.1, angular_rad_s: 0.3 }, 3.0);
+        for i in 0..robots {
+            let mut all = vec![];
+            world.for_each_neighbour(i, f64::INFINITY, &mut |r| all.push(r));
+            let generic = Listed(all).brightest_within(range, above);
+            let fast = world.robot(i).brightest_within(range, above);
+            prop_assert_eq!(generic, fast);
+        }
+    }
+}

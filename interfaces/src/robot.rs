@@ -156,6 +156,26 @@ pub struct NeighbourReading {
 pub trait NeighbourSensor {
     /// Call `visit` once for every robot seen with `range_m <= max_range_m`.
     fn for_each_within(&self, max_range_m: f64, visit: &mut dyn FnMut(NeighbourReading));
+
+    /// The robot within `max_range_m` whose shared intensity is the highest and strictly
+    /// above `above_intensity` (§3: "the robot with highest perceived intensity"), if any.
+    /// Ties go to the first robot in the sensor's order; readings with a non-finite field
+    /// are skipped. A sensor may override this to compute range and bearing only for the
+    /// winner (the simulator does: a bearing costs an `atan2`).
+    fn brightest_within(&self, max_range_m: f64, above_intensity: f64) -> Option<NeighbourReading> {
+        let mut best: Option<NeighbourReading> = None;
+        self.for_each_within(max_range_m, &mut |r| {
+            let usable = r.range_m <= max_range_m
+                && r.range_m.is_finite()
+                && r.bearing_rad.is_finite()
+                && r.intensity.is_finite();
+            let floor = best.map_or(above_intensity, |b| b.intensity);
+            if usable && r.intensity > floor {
+                best = Some(r);
+            }
+        });
+        best
+    }
 }
 
 /// A list of readings (as received in a message) is a sensor too.
@@ -184,6 +204,10 @@ pub struct Observation<'a> {
 
 /// Wrap an angle to (−π, π].
 pub fn wrap_angle(angle_rad: f64) -> f64 {
+    // Most angles are already in range; `%` is a libm `fmod` call.
+    if angle_rad > -PI && angle_rad <= PI {
+        return angle_rad;
+    }
     let mut a = angle_rad % (2.0 * PI);
     if a > PI {
         a -= 2.0 * PI;

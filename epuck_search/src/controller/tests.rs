@@ -2,7 +2,7 @@
 //! with dt = 0.064 s, observations built from the world state.
 
 use super::*;
-use epuck_interfaces::robot::NeighbourSensor;
+use epuck_interfaces::robot::{NeighbourReading, NeighbourSensor};
 use rand::SeedableRng;
 use rand::rand_core::TryRng;
 use rand_pcg::Pcg64Mcg;
