@@ -10,6 +10,8 @@ use epuck_sim::Scenario;
 use indicatif::{ProgressBar, ProgressStyle};
 use pso_adapter::Neighbourhood;
 
+mod reproduce;
+
 use crate::bench;
 use crate::experiment::{
     Adaptation, AdaptationConfig, BestParticle, BetweenEvaluations, IterationRow, RunRecorder,
@@ -34,6 +36,12 @@ enum Command {
     Config,
     /// Measure the wall time of one 50-robot, 120-s evaluation on one core.
     Bench(bench::BenchArgs),
+    /// Reproduce the paper: {static, non-static} × {lbest, ibest, gbest} × 250 runs,
+    /// in parallel, resumable, shardable; then tables, figures and REPORT.md.
+    Reproduce(reproduce::ReproduceArgs),
+    /// Merge the stored runs of a (sharded) reproduction and write tables, figures and
+    /// REPORT.md.
+    Aggregate(reproduce::AggregateArgs),
 }
 
 /// Flags override the configuration file, which overrides the defaults.
@@ -121,6 +129,8 @@ pub fn main() -> Result<()> {
             Ok(())
         }
         Command::Bench(args) => bench::run(&args),
+        Command::Reproduce(args) => reproduce::reproduce(&args),
+        Command::Aggregate(args) => reproduce::aggregate_cmd(&args),
     }
 }
 

@@ -7,7 +7,7 @@ pub mod record;
 pub mod stats;
 
 pub use adaptation::{
-    Adaptation, AdaptationError, Evaluation, EvaluationProfile, IterationOutcome,
+    Adaptation, AdaptationError, BestFound, Evaluation, EvaluationProfile, IterationOutcome,
 };
 pub use config::{AdaptationConfig, BetweenEvaluations, ConfigError};
 pub use record::{BestParticle, IterationRow, RunRecorder, Summary};

@@ -5,4 +5,5 @@
 pub mod bench;
 pub mod cli;
 pub mod experiment;
+pub mod reproduce;
 pub mod seeds;

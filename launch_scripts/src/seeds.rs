@@ -11,6 +11,8 @@ pub enum Stream {
     Controller = 2,
     /// One per robot: the particle's initialisation and PSO draws.
     Particle = 3,
+    /// One per run of a reproduction grid: the run's master seed.
+    Run = 4,
 }
 
 /// SplitMix64 finaliser: a bijective 64-bit mix with good avalanche.
@@ -34,7 +36,12 @@ mod tests {
     fn streams_and_indices_differ() {
         let mut seen = std::collections::HashSet::new();
         for master in 0..4 {
-            for stream in [Stream::World, Stream::Controller, Stream::Particle] {
+            for stream in [
+                Stream::World,
+                Stream::Controller,
+                Stream::Particle,
+                Stream::Run,
+            ] {
                 for index in 0..50 {
                     assert!(seen.insert(derive(master, stream, index)));
                 }

@@ -150,3 +150,74 @@ fn config_prints_a_valid_default_toml() {
     let c = launch_scripts::experiment::AdaptationConfig::from_toml(&text).unwrap();
     assert_eq!(c, launch_scripts::experiment::AdaptationConfig::default());
 }
+
+#[test]
+fn reproduce_tiny_grid_end_to_end_with_shards_and_aggregate() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("grid");
+    let out_s = out.to_str().unwrap();
+    let common = [
+        "reproduce",
+        "--runs",
+        "2",
+        "--robots",
+        "5",
+        "--iterations",
+        "3",
+        "--evaluation-s",
+        "4",
+        "--reevaluations",
+        "1",
+        "--group-evaluations",
+        "1",
+        "--quiet",
+        "--out",
+        out_s,
+    ];
+    let mut first = common.to_vec();
+    first.extend(["--shard", "1/2"]);
+    let o = swarm(&first);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("swarm aggregate"));
+    // Aggregating half a grid is refused unless asked for.
+    let o = swarm(&["aggregate", "--out", out_s]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("missing"));
+    let mut second = common.to_vec();
+    second.extend(["--shard", "2/2"]);
+    let o = swarm(&second);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "REPORT.md",
+        "curves.csv",
+        "final.csv",
+        "significance.csv",
+        "runs.csv",
+        "best_found.csv",
+        "figures/fig2a-individual-static.png",
+        "figures/fig2b-group-static.svg",
+        "figures/fig3-final-vs-best-static.png",
+        "figures/fig4a-individual-non-static.svg",
+        "figures/fig4b-group-non-static.png",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    // Re-running the complete grid finds nothing to do and the same options are required.
+    let o = swarm(&common);
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("0 runs completed now"));
+    let mut other = common.to_vec();
+    other[2] = "3";
+    let o = swarm(&other);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("different grid"));
+    for bad in [
+        vec!["reproduce", "--shard", "3/2"],
+        vec!["reproduce", "--runs", "0", "--out", out_s],
+        vec!["reproduce", "--scenarios", "windy"],
+    ] {
+        let o = swarm(&bad);
+        assert!(!o.status.success(), "{bad:?}");
+        assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"));
+    }
+}

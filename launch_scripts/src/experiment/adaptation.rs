@@ -62,6 +62,31 @@ pub struct IterationOutcome {
     pub sim_time_s: f64,
 }
 
+/// The best-found solution at the end of a run (§4.2): every particle's final personal
+/// best re-evaluated `reevaluations` times on its own robot, the one with the highest mean
+/// individual fitness chosen, and that one run on all robots `group_evaluations` times.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BestFound {
+    /// Index of the chosen particle.
+    pub particle: usize,
+    /// Its (clamped, scaled) parameters.
+    pub params: SearchParams,
+    /// Mean individual fitness of each particle's personal best over the re-evaluations.
+    pub reevaluation_means: Vec<f64>,
+    /// Targets found in each evaluation of the chosen solution on all robots.
+    pub group_fitness: Vec<u64>,
+    /// Mean individual fitness (over robots, then evaluations) of the chosen solution on
+    /// all robots.
+    pub individual_fitness: f64,
+}
+
+impl BestFound {
+    /// Mean targets found per evaluation with the chosen solution.
+    pub fn group_fitness_mean(&self) -> f64 {
+        self.group_fitness.iter().sum::<u64>() as f64 / self.group_fitness.len().max(1) as f64
+    }
+}
+
 /// Why a run stopped with an error. Configuration errors are caught by
 /// [`Adaptation::new`]; the others mean a bug or a non-finite value from the world.
 #[derive(Debug, thiserror::Error)]
@@ -239,6 +264,53 @@ impl Adaptation {
             individual,
             targets_found: self.world.targets_found() - found_before,
             rejected_samples: self.meters.iter().map(FitnessMeter::rejected).sum(),
+        })
+    }
+
+    /// The §4.2 best-found selection, run after the last iteration in the same arena (the
+    /// robots stay where adaptation left them unless `between_evaluations` is `respawn`).
+    /// Uses `reevaluations + group_evaluations` evaluations; at least one of each.
+    pub fn best_found(
+        &mut self,
+        reevaluations: usize,
+        group_evaluations: usize,
+    ) -> Result<BestFound, AdaptationError> {
+        let (reevaluations, group_evaluations) = (reevaluations.max(1), group_evaluations.max(1));
+        let n = self.controllers.len();
+        let pbest_params = self.scale(&self.swarm.evaluation_personal_bests())?;
+        let mut sums = vec![0.0; n];
+        for _ in 0..reevaluations {
+            let e = self.evaluate(&pbest_params)?;
+            for (s, f) in sums.iter_mut().zip(&e.individual) {
+                *s += f;
+            }
+        }
+        let reevaluation_means: Vec<f64> = sums.iter().map(|s| s / reevaluations as f64).collect();
+        // Highest mean; ties go to the lowest index.
+        let particle = reevaluation_means
+            .iter()
+            .enumerate()
+            .fold(0, |best, (i, &m)| {
+                if m > reevaluation_means[best] {
+                    i
+                } else {
+                    best
+                }
+            });
+        let chosen = vec![pbest_params[particle]; n];
+        let mut group_fitness = Vec::with_capacity(group_evaluations);
+        let mut individual = 0.0;
+        for _ in 0..group_evaluations {
+            let e = self.evaluate(&chosen)?;
+            group_fitness.push(e.targets_found);
+            individual += e.individual_mean_sem().0;
+        }
+        Ok(BestFound {
+            particle,
+            params: pbest_params[particle],
+            reevaluation_means,
+            group_fitness,
+            individual_fitness: individual / group_evaluations as f64,
         })
     }
 

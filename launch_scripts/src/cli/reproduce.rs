@@ -1,0 +1,312 @@
+//! `swarm reproduce` and `swarm aggregate`.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use epuck_sim::Scenario;
+use indicatif::{ProgressBar, ProgressStyle};
+use pso_adapter::Neighbourhood;
+
+use crate::experiment::{AdaptationConfig, BetweenEvaluations};
+use crate::reproduce::aggregate::{Evaluations, aggregate};
+use crate::reproduce::grid::{GRID_JSON, GridSpec, Progress, Shard, run_grid};
+use crate::reproduce::load_all;
+use crate::reproduce::output::write_outputs;
+
+/// Options of the analysis step, shared by `reproduce` and `aggregate`.
+#[derive(Debug, Args)]
+pub struct AnalysisArgs {
+    /// Iterations averaged for the final average group fitness (§4.2: 5).
+    #[arg(long, default_value_t = 5)]
+    final_window: usize,
+    /// Which evaluations of each iteration the curves show: both, new or pbest.
+    #[arg(long, default_value = "both", value_parser = parse_evaluations)]
+    curves: Evaluations,
+}
+
+fn parse_evaluations(s: &str) -> Result<Evaluations, String> {
+    match s {
+        "both" => Ok(Evaluations::Both),
+        "new" => Ok(Evaluations::NewPosition),
+        "pbest" => Ok(Evaluations::PersonalBest),
+        _ => Err(format!("expected both, new or pbest, got `{s}`")),
+    }
+}
+
+/// Flags override the configuration file, which overrides the paper's defaults.
+#[derive(Debug, Args)]
+pub struct ReproduceArgs {
+    /// Runs per cell (scenario × neighbourhood).
+    #[arg(long, default_value_t = 250)]
+    runs: usize,
+    /// Scenarios, comma-separated: static, non-static.
+    #[arg(long, value_delimiter = ',', default_value = "static,non-static")]
+    scenarios: Vec<String>,
+    /// Neighbourhoods, comma-separated: lbest, ibest, gbest, ring:K.
+    #[arg(long, value_delimiter = ',', default_value = "lbest,ibest,gbest")]
+    neighbourhoods: Vec<Neighbourhood>,
+    /// Master seed: every run's seed is derived from it.
+    #[arg(long, default_value_t = 2007)]
+    seed: u64,
+    /// TOML file with the configuration of every run (see `swarm config`).
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    #[arg(long)]
+    robots: Option<usize>,
+    #[arg(long)]
+    iterations: Option<usize>,
+    #[arg(long, value_name = "SECONDS")]
+    evaluation_s: Option<f64>,
+    #[arg(long, value_name = "MODE")]
+    between_evaluations: Option<BetweenEvaluations>,
+    /// Re-evaluations of every final personal best for the best-found selection (§4.2: 5).
+    #[arg(long, default_value_t = 5)]
+    reevaluations: usize,
+    /// Evaluations of the best-found solution on all robots, averaged.
+    #[arg(long, default_value_t = 5)]
+    group_evaluations: usize,
+    /// Output directory; rerunning the same command there continues an interrupted grid.
+    #[arg(long, default_value = "runs/reproduce", value_name = "DIR")]
+    out: PathBuf,
+    /// Worker threads (0: one per core). Results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Run only slice K of N (1-based) of the grid, e.g. in a SLURM array job; all shards
+    /// share --out, and `swarm aggregate` merges them.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<Shard>,
+    /// Only run; do not write tables, figures and the report.
+    #[arg(long)]
+    no_aggregate: bool,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+    #[command(flatten)]
+    analysis: AnalysisArgs,
+}
+
+impl ReproduceArgs {
+    fn spec(&self) -> Result<GridSpec> {
+        let mut base = match &self.config {
+            Some(path) => {
+                let text = std::fs::read_to_string(path)
+                    .with_context(|| format!("reading {}", path.display()))?;
+                AdaptationConfig::from_toml(&text)
+                    .with_context(|| format!("in {}", path.display()))?
+            }
+            None => AdaptationConfig::default(),
+        };
+        if let Some(r) = self.robots {
+            base.world.robots = r;
+        }
+        if let Some(i) = self.iterations {
+            base.iterations = i;
+        }
+        if let Some(e) = self.evaluation_s {
+            base.evaluation_s = e;
+        }
+        if let Some(b) = self.between_evaluations {
+            base.between_evaluations = b;
+        }
+        let scenarios = self
+            .scenarios
+            .iter()
+            .map(|s| Scenario::named(s.trim()))
+            .collect::<Result<Vec<_>, _>>()?;
+        let spec = GridSpec {
+            master_seed: self.seed,
+            runs: self.runs,
+            scenarios,
+            neighbourhoods: self.neighbourhoods.clone(),
+            base,
+            best_found: crate::reproduce::grid::BestFoundSpec {
+                reevaluations: self.reevaluations,
+                group_evaluations: self.group_evaluations,
+            },
+        };
+        spec.validate()?;
+        Ok(spec)
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct AggregateArgs {
+    /// The directory a `swarm reproduce` (all its shards) wrote.
+    #[arg(long, default_value = "runs/reproduce", value_name = "DIR")]
+    out: PathBuf,
+    /// Aggregate even if some runs are missing (the report shows the runs per cell).
+    #[arg(long)]
+    allow_incomplete: bool,
+    #[command(flatten)]
+    analysis: AnalysisArgs,
+}
+
+/// The progress bar: evaluations done of those pending, runs done, evaluations per second.
+struct Bar {
+    bar: ProgressBar,
+    runs_total: AtomicUsize,
+    runs_done: AtomicUsize,
+    started: Mutex<Instant>,
+}
+
+impl Bar {
+    fn new(quiet: bool) -> Self {
+        let bar = if quiet {
+            ProgressBar::hidden()
+        } else {
+            ProgressBar::new(0)
+        };
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:30}] {msg}, {per_sec} evaluations, ETA {eta_precise}",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
+        );
+        Self {
+            bar,
+            runs_total: AtomicUsize::new(0),
+            runs_done: AtomicUsize::new(0),
+            started: Mutex::new(Instant::now()),
+        }
+    }
+
+    fn message(&self) {
+        self.bar.set_message(format!(
+            "{}/{} runs",
+            self.runs_done.load(Ordering::Relaxed),
+            self.runs_total.load(Ordering::Relaxed)
+        ));
+    }
+}
+
+impl Progress for Bar {
+    fn start(&self, pending_runs: usize, pending_evaluations: u64) {
+        self.runs_total.store(pending_runs, Ordering::Relaxed);
+        *self.started.lock().expect("not poisoned") = Instant::now();
+        self.bar.set_length(pending_evaluations);
+        self.message();
+    }
+    fn evaluations(&self, n: u64) {
+        self.bar.inc(n);
+    }
+    fn run_done(&self) {
+        self.runs_done.fetch_add(1, Ordering::Relaxed);
+        self.message();
+    }
+    fn rejected(&self, reason: &str) {
+        self.bar.println(format!("warning: {reason}"));
+    }
+}
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Ctrl-C (and SIGTERM): the first stops cleanly (runs in progress are dropped, finished
+/// ones are stored), the second exits at once.
+fn install_stop_handler() {
+    let _ = ctrlc::set_handler(|| {
+        if STOP.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!(
+            "\nstopping: finished runs are stored; rerun the same command to continue (Ctrl-C again to quit now)"
+        );
+    });
+}
+
+pub fn reproduce(args: &ReproduceArgs) -> Result<()> {
+    let spec = args.spec()?;
+    let shard = args.shard.unwrap_or_default();
+    install_stop_handler();
+    let bar = Bar::new(args.quiet);
+    let started = Instant::now();
+    let done = run_grid(&args.out, &spec, shard, args.threads, &STOP, &bar)?;
+    bar.bar.finish_and_clear();
+    let evaluations = done.completed as u64 * spec.evaluations_per_run();
+    let wall = started.elapsed().as_secs_f64();
+    println!(
+        "{} runs completed now ({} evaluations in {:.1} s, {:.0} evaluations/s), {} were already stored, {} left in \
+         this shard{}",
+        done.completed,
+        evaluations,
+        wall,
+        evaluations as f64 / wall.max(1e-9),
+        done.already_stored,
+        done.remaining,
+        if shard.count > 1 {
+            format!(" ({}/{})", shard.index + 1, shard.count)
+        } else {
+            String::new()
+        }
+    );
+    if STOP.load(Ordering::SeqCst) && done.remaining > 0 {
+        bail!("interrupted; rerun the same command to continue");
+    }
+    if args.no_aggregate {
+        return Ok(());
+    }
+    let loaded = load_all(&args.out, &spec);
+    if !loaded.missing.is_empty() {
+        println!(
+            "{} runs of other shards are not stored yet; when every shard is done run: swarm aggregate --out {}",
+            loaded.missing.len(),
+            args.out.display()
+        );
+        return Ok(());
+    }
+    analyse(&args.out, &spec, &loaded.records, &args.analysis)
+}
+
+fn analyse(
+    dir: &Path,
+    spec: &GridSpec,
+    records: &[(
+        crate::reproduce::grid::Job,
+        crate::reproduce::grid::RunRecord,
+    )],
+    analysis: &AnalysisArgs,
+) -> Result<()> {
+    let agg = aggregate(spec, records, analysis.final_window);
+    write_outputs(dir, spec, records, &agg, analysis.curves)?;
+    println!(
+        "analysed {} runs: tables, figures/ and REPORT.md in {}",
+        records.len(),
+        dir.display()
+    );
+    Ok(())
+}
+
+pub fn aggregate_cmd(args: &AggregateArgs) -> Result<()> {
+    let path = args.out.join(GRID_JSON);
+    let text = std::fs::read_to_string(&path).with_context(|| {
+        format!(
+            "reading {} (is {} a `swarm reproduce` output?)",
+            path.display(),
+            args.out.display()
+        )
+    })?;
+    let spec: GridSpec = serde_json::from_str(&text)
+        .with_context(|| format!("{} is not a grid description", path.display()))?;
+    spec.validate()?;
+    let loaded = load_all(&args.out, &spec);
+    for reason in &loaded.invalid {
+        eprintln!("warning: ignoring {reason}");
+    }
+    if !loaded.missing.is_empty() && !args.allow_incomplete {
+        bail!(
+            "{} of {} runs are missing or invalid in {}; finish them (rerun the same `swarm reproduce`, or its \
+             missing shards) or pass --allow-incomplete",
+            loaded.missing.len(),
+            spec.jobs().len(),
+            args.out.display()
+        );
+    }
+    if loaded.records.is_empty() {
+        bail!("no stored runs in {}", args.out.display());
+    }
+    analyse(&args.out, &spec, &loaded.records, &args.analysis)
+}
