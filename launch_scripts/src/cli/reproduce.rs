@@ -244,7 +244,9 @@ pub fn reproduce(args: &ReproduceArgs) -> Result<()> {
         }
     );
     if STOP.load(Ordering::SeqCst) && done.remaining > 0 {
-        bail!("interrupted; rerun the same command to continue");
+        eprintln!("interrupted; rerun the same command to continue");
+        // 128 + SIGINT, as shells report an interrupted command.
+        std::process::exit(130);
     }
     if args.no_aggregate {
         return Ok(());
