@@ -50,6 +50,7 @@ mod fitness;
 mod neighbourhood;
 mod params;
 mod particle;
+mod robot;
 mod swarm;
 
 pub use error::PsoError;
@@ -57,4 +58,7 @@ pub use fitness::FitnessMeter;
 pub use neighbourhood::Neighbourhood;
 pub use params::PsoParams;
 pub use particle::{Particle, ParticleState, neighbourhood_best};
+pub use robot::{
+    AdapterAction, AdapterConfig, EvaluationKind, ParticleMessage, Rejected, RobotAdapter,
+};
 pub use swarm::Swarm;

@@ -1,0 +1,336 @@
+//! One robot's side of the distributed PSO (§4.1), as a pure state machine: the robot
+//! measures its own fitness from intensity samples over timed evaluations, broadcasts its
+//! particle after each iteration, waits for its neighbours' (with a timeout, so a missing
+//! neighbour never blocks it), and moves its particle with exactly the update
+//! [`crate::Swarm`] uses. The ROS 2 adapter node is a thin shell around this type: it
+//! feeds samples, neighbour messages and the time, and carries out the returned actions.
+//!
+//! Timing: an evaluation lasts `evaluation_s` of the caller's clock (simulated time in our
+//! nodes). The sample that ends an evaluation is also the first sample of the next one, so
+//! with 64-ms samples a 120-s evaluation holds exactly 1875 samples, as in the in-process
+//! driver. While the robot waits for neighbours no fitness is measured.
+
+use std::collections::BTreeMap;
+
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::{FitnessMeter, Neighbourhood, Particle, ParticleState, PsoError, PsoParams};
+
+/// Timing and normalisation of one robot's adaptation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AdapterConfig {
+    /// Length of one evaluation (§4.1: 120 s).
+    pub evaluation_s: f64,
+    /// The intensity sensor's upper limit, for normalising fitness (§4.1: 255).
+    pub max_intensity: f64,
+    /// How long to wait for the neighbours' particle states after the robot's own second
+    /// evaluation before moving on with those that arrived (not in the paper, which assumes
+    /// synchronised robots).
+    pub neighbour_timeout_s: f64,
+}
+
+impl Default for AdapterConfig {
+    fn default() -> Self {
+        Self {
+            evaluation_s: 120.0,
+            max_intensity: 255.0,
+            neighbour_timeout_s: 5.0,
+        }
+    }
+}
+
+impl AdapterConfig {
+    pub fn validate(&self) -> Result<(), PsoError> {
+        if !(self.evaluation_s.is_finite() && self.evaluation_s > 0.0) {
+            return Err(PsoError::InvalidParameter {
+                name: "evaluation_s",
+                reason: "must be finite and > 0",
+            });
+        }
+        if !(self.neighbour_timeout_s.is_finite() && self.neighbour_timeout_s >= 0.0) {
+            return Err(PsoError::InvalidParameter {
+                name: "neighbour_timeout_s",
+                reason: "must be finite and >= 0",
+            });
+        }
+        FitnessMeter::new(self.max_intensity).map(|_| ())
+    }
+}
+
+/// Which of the iteration's two evaluations is running.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum EvaluationKind {
+    /// Re-evaluation of the personal best (first, Pugh's order).
+    PersonalBest,
+    /// Evaluation of the new position.
+    NewPosition,
+}
+
+/// A particle state as broadcast on the neighbourhood topic.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ParticleMessage {
+    pub robot_id: usize,
+    /// The iteration whose evaluations this state includes.
+    pub iteration: u64,
+    pub state: ParticleState,
+}
+
+/// What the shell must do.
+#[derive(Debug, Clone, PartialEq)]
+pub enum AdapterAction {
+    /// Run this candidate (normalised, clamped to the evaluation range) from now on, with a
+    /// fresh controller.
+    Run {
+        iteration: u64,
+        evaluation: EvaluationKind,
+        candidate: Vec<f64>,
+    },
+    /// Publish this robot's state on the neighbourhood topic.
+    Broadcast(ParticleMessage),
+    /// An evaluation ended with this individual fitness.
+    Evaluated {
+        iteration: u64,
+        evaluation: EvaluationKind,
+        fitness: f64,
+        samples: u64,
+    },
+    /// The particle moved; `missing` neighbours had not answered before the timeout.
+    Moved { iteration: u64, missing: Vec<usize> },
+}
+
+/// Why a neighbour's message was not used.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum Rejected {
+    #[error("robot {0} is not one of this robot's neighbours")]
+    NotANeighbour(usize),
+    #[error("message for iteration {got}, this robot is at iteration {current}")]
+    WrongIteration { got: u64, current: u64 },
+    #[error("invalid particle state: {0}")]
+    Invalid(PsoError),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Phase {
+    Evaluating {
+        kind: EvaluationKind,
+        started_s: f64,
+    },
+    Waiting {
+        since_s: f64,
+    },
+}
+
+/// One robot's adaptation.
+#[derive(Debug, Clone)]
+pub struct RobotAdapter<R> {
+    robot_id: usize,
+    neighbours: Vec<usize>,
+    pso: PsoParams,
+    config: AdapterConfig,
+    particle: Particle,
+    rng: R,
+    meter: FitnessMeter,
+    phase: Phase,
+    iteration: u64,
+    personal_best_fitness: Option<f64>,
+    /// Neighbour states by iteration (the current one and the next, which a faster
+    /// neighbour may already have sent).
+    received: BTreeMap<u64, BTreeMap<usize, ParticleState>>,
+}
+
+impl<R: Rng> RobotAdapter<R> {
+    /// Robot `robot_id` of a swarm of `swarm_size`; its particle is initialised from `rng`
+    /// exactly as [`crate::Swarm::new`] initialises particle `robot_id`. Returns the first
+    /// action (run the initial position as "personal best").
+    pub fn new(
+        robot_id: usize,
+        swarm_size: usize,
+        neighbourhood: Neighbourhood,
+        pso: PsoParams,
+        config: AdapterConfig,
+        mut rng: R,
+        now_s: f64,
+    ) -> Result<(Self, AdapterAction), PsoError> {
+        pso.validate()?;
+        config.validate()?;
+        if robot_id >= swarm_size {
+            return Err(PsoError::IndexOutOfRange {
+                index: robot_id,
+                size: swarm_size,
+            });
+        }
+        let particle = Particle::new(&pso, &mut rng)?;
+        let mut adapter = Self {
+            robot_id,
+            neighbours: neighbourhood.neighbours_of(robot_id, swarm_size),
+            meter: FitnessMeter::new(config.max_intensity)?,
+            pso,
+            config,
+            particle,
+            rng,
+            phase: Phase::Waiting { since_s: now_s },
+            iteration: 0,
+            personal_best_fitness: None,
+            received: BTreeMap::new(),
+        };
+        let first = adapter.start(EvaluationKind::PersonalBest, now_s);
+        Ok((adapter, first))
+    }
+
+    pub fn robot_id(&self) -> usize {
+        self.robot_id
+    }
+
+    pub fn iteration(&self) -> u64 {
+        self.iteration
+    }
+
+    pub fn particle(&self) -> &Particle {
+        &self.particle
+    }
+
+    /// The robots whose states this robot waits for, in the order the update sees them.
+    pub fn neighbours(&self) -> &[usize] {
+        &self.neighbours
+    }
+
+    fn start(&mut self, kind: EvaluationKind, now_s: f64) -> AdapterAction {
+        self.meter.reset();
+        self.phase = Phase::Evaluating {
+            kind,
+            started_s: now_s,
+        };
+        let candidate = match kind {
+            EvaluationKind::PersonalBest => self.particle.evaluation_personal_best(&self.pso),
+            EvaluationKind::NewPosition => self.particle.evaluation_position(&self.pso),
+        };
+        AdapterAction::Run {
+            iteration: self.iteration,
+            evaluation: kind,
+            candidate,
+        }
+    }
+
+    /// One intensity sample at `now_s`. Non-finite samples are counted as rejected by the
+    /// fitness meter; a non-finite time is ignored.
+    pub fn on_sample(&mut self, now_s: f64, intensity: f64) -> Vec<AdapterAction> {
+        let mut actions = Vec::new();
+        if !now_s.is_finite() {
+            return actions;
+        }
+        let Phase::Evaluating { kind, started_s } = self.phase else {
+            return actions;
+        };
+        if now_s - started_s < self.config.evaluation_s || self.meter.samples() == 0 {
+            self.meter.record(intensity);
+            return actions;
+        }
+        // This sample ends the evaluation and opens the next one.
+        let fitness = self.meter.fitness().unwrap_or(0.0);
+        actions.push(AdapterAction::Evaluated {
+            iteration: self.iteration,
+            evaluation: kind,
+            fitness,
+            samples: self.meter.samples(),
+        });
+        match kind {
+            EvaluationKind::PersonalBest => {
+                self.personal_best_fitness = Some(fitness);
+                actions.push(self.start(EvaluationKind::NewPosition, now_s));
+                self.meter.record(intensity);
+            }
+            EvaluationKind::NewPosition => {
+                let pb = self.personal_best_fitness.take().unwrap_or(fitness);
+                // Both values are finite (the meter only averages finite samples).
+                if self.particle.record_iteration(pb, fitness).is_ok() {
+                    actions.push(AdapterAction::Broadcast(ParticleMessage {
+                        robot_id: self.robot_id,
+                        iteration: self.iteration,
+                        state: self.particle.state(),
+                    }));
+                }
+                self.phase = Phase::Waiting { since_s: now_s };
+                actions.extend(self.try_move(now_s, false));
+                if matches!(self.phase, Phase::Evaluating { .. }) {
+                    self.meter.record(intensity);
+                }
+            }
+        }
+        actions
+    }
+
+    /// A neighbour's broadcast. Messages from non-neighbours, for past iterations or more
+    /// than one iteration ahead, or with an invalid state are rejected (and change nothing).
+    pub fn on_neighbour(
+        &mut self,
+        now_s: f64,
+        msg: ParticleMessage,
+    ) -> Result<Vec<AdapterAction>, Rejected> {
+        if !self.neighbours.contains(&msg.robot_id) {
+            return Err(Rejected::NotANeighbour(msg.robot_id));
+        }
+        if msg.iteration < self.iteration || msg.iteration > self.iteration + 1 {
+            return Err(Rejected::WrongIteration {
+                got: msg.iteration,
+                current: self.iteration,
+            });
+        }
+        let s = &msg.state;
+        if s.personal_best.len() != self.particle.dimensions() {
+            return Err(Rejected::Invalid(PsoError::DimensionMismatch {
+                expected: self.particle.dimensions(),
+                actual: s.personal_best.len(),
+            }));
+        }
+        if !s.personal_best.iter().all(|x| x.is_finite()) || !s.personal_best_fitness.is_finite() {
+            return Err(Rejected::Invalid(PsoError::NonFiniteVector));
+        }
+        self.received
+            .entry(msg.iteration)
+            .or_default()
+            .insert(msg.robot_id, msg.state);
+        Ok(self.try_move(now_s, false))
+    }
+
+    /// Let time pass: after `neighbour_timeout_s` of waiting the particle moves with the
+    /// states that arrived.
+    pub fn poll(&mut self, now_s: f64) -> Vec<AdapterAction> {
+        self.try_move(now_s, true)
+    }
+
+    fn try_move(&mut self, now_s: f64, check_timeout: bool) -> Vec<AdapterAction> {
+        let Phase::Waiting { since_s } = self.phase else {
+            return Vec::new();
+        };
+        let got = self.received.get(&self.iteration);
+        let missing: Vec<usize> = self
+            .neighbours
+            .iter()
+            .copied()
+            .filter(|j| got.is_none_or(|m| !m.contains_key(j)))
+            .collect();
+        let timed_out = check_timeout
+            && now_s.is_finite()
+            && now_s - since_s >= self.config.neighbour_timeout_s;
+        if !missing.is_empty() && !timed_out {
+            return Vec::new();
+        }
+        let states = self.received.remove(&self.iteration).unwrap_or_default();
+        // Neighbours in `neighbours_of` order, as the in-process swarm presents them.
+        let ordered = self.neighbours.iter().filter_map(|j| states.get(j));
+        // Cannot fail: parameters were validated at construction and every stored state
+        // has the right dimensions and finite values (checked in `on_neighbour`).
+        let _ = self
+            .particle
+            .update_from_neighbours(ordered, &self.pso, &mut self.rng);
+        let moved = AdapterAction::Moved {
+            iteration: self.iteration,
+            missing,
+        };
+        self.iteration += 1;
+        self.received.retain(|&it, _| it >= self.iteration);
+        vec![moved, self.start(EvaluationKind::PersonalBest, now_s)]
+    }
+}

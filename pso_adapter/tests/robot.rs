@@ -1,0 +1,291 @@
+//! One robot's side of the distributed PSO against the in-process swarm.
+
+use pso_adapter::{
+    AdapterAction, AdapterConfig, EvaluationKind, Neighbourhood, ParticleMessage, PsoParams,
+    Rejected, RobotAdapter, Swarm,
+};
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+
+const DT: f64 = 0.064;
+
+fn rng(i: usize) -> Pcg64Mcg {
+    Pcg64Mcg::seed_from_u64(1000 + i as u64)
+}
+
+/// A noisy landscape: the intensity a robot running `candidate` perceives at sample k.
+fn intensity(candidate: &[f64], robot: usize, k: u64) -> f64 {
+    let quality = 1.0 - candidate.iter().map(|x| (x - 0.7).powi(2)).sum::<f64>() / 4.0;
+    let noise = ((robot as u64 * 7919 + k * 104_729) % 1000) as f64 / 1000.0;
+    (200.0 * quality + 40.0 * noise).min(255.0)
+}
+
+fn config(evaluation_s: f64) -> AdapterConfig {
+    AdapterConfig {
+        evaluation_s,
+        ..AdapterConfig::default()
+    }
+}
+
+/// 12 robots exchanging messages with no loss must move their particles exactly as the
+/// in-process swarm does when fed the fitness values the robots measured.
+#[test]
+fn distributed_adapters_match_the_in_process_swarm_bit_for_bit() {
+    let n = 12;
+    let nb = Neighbourhood::Ring { per_side: 2 };
+    let pso = PsoParams::default();
+    let mut robots = Vec::new();
+    let mut running = Vec::new();
+    for i in 0..n {
+        let (a, first) =
+            RobotAdapter::new(i, n, nb, pso.clone(), config(2.0), rng(i), 0.0).unwrap();
+        let AdapterAction::Run { candidate, .. } = first else {
+            panic!("first action must be Run")
+        };
+        robots.push(a);
+        running.push(candidate);
+    }
+    let mut swarm = Swarm::new(pso.clone(), nb, n, (0..n).map(rng).collect()).unwrap();
+    let mut pb_fit = vec![f64::NAN; n];
+    let mut pos_fit = vec![f64::NAN; n];
+    let mut moved = 0;
+    let mut samples_per_evaluation = Vec::new();
+    for k in 0..2000u64 {
+        let t = k as f64 * DT;
+        let mut outbox = Vec::new();
+        for i in 0..n {
+            let s = intensity(&running[i], i, k);
+            for action in robots[i].on_sample(t, s) {
+                match action {
+                    AdapterAction::Run { candidate, .. } => running[i] = candidate,
+                    AdapterAction::Broadcast(m) => outbox.push(m),
+                    AdapterAction::Evaluated {
+                        evaluation,
+                        fitness,
+                        samples,
+                        ..
+                    } => {
+                        samples_per_evaluation.push(samples);
+                        match evaluation {
+                            EvaluationKind::PersonalBest => pb_fit[i] = fitness,
+                            EvaluationKind::NewPosition => pos_fit[i] = fitness,
+                        }
+                    }
+                    AdapterAction::Moved { missing, .. } => assert!(missing.is_empty()),
+                }
+            }
+        }
+        // Every robot ends its evaluations at the same sample here.
+        if !outbox.is_empty() {
+            assert_eq!(outbox.len(), n);
+            let before: Vec<_> = robots.iter().map(|r| r.iteration()).collect();
+            for m in &outbox {
+                for i in 0..n {
+                    if robots[i].neighbours().contains(&m.robot_id) {
+                        for action in robots[i].on_neighbour(t, m.clone()).unwrap() {
+                            if let AdapterAction::Run { candidate, .. } = action {
+                                running[i] = candidate;
+                            }
+                        }
+                    }
+                }
+            }
+            assert!(
+                robots
+                    .iter()
+                    .zip(before)
+                    .all(|(r, b)| r.iteration() == b + 1)
+            );
+            swarm.step(&pb_fit, &pos_fit).unwrap();
+            moved += 1;
+            for (i, r) in robots.iter().enumerate() {
+                let (a, b) = (r.particle(), &swarm.particles()[i]);
+                assert_eq!(
+                    a.position(),
+                    b.position(),
+                    "robot {i} after {moved} iterations"
+                );
+                assert_eq!(a.velocity(), b.velocity());
+                assert_eq!(a.personal_best(), b.personal_best());
+                assert_eq!(a.personal_best_fitness(), b.personal_best_fitness());
+            }
+        }
+    }
+    assert!(moved >= 7, "{moved}");
+    // 2 s of 64-ms samples is 31.25 samples: 31 or 32 depending on where the evaluation
+    // starts between two samples (a 120-s evaluation is exactly 1875, see below).
+    assert!(
+        samples_per_evaluation.iter().all(|&s| s == 31 || s == 32),
+        "{samples_per_evaluation:?}"
+    );
+}
+
+#[test]
+fn a_120_s_evaluation_holds_1875_samples() {
+    let (mut a, _) = RobotAdapter::new(
+        0,
+        1,
+        Neighbourhood::GBEST,
+        PsoParams::default(),
+        config(120.0),
+        rng(0),
+        0.0,
+    )
+    .unwrap();
+    let mut counts = Vec::new();
+    for k in 0..(4 * 1875 + 10) {
+        for action in a.on_sample(k as f64 * DT, 100.0) {
+            if let AdapterAction::Evaluated {
+                samples, fitness, ..
+            } = action
+            {
+                counts.push(samples);
+                assert!((fitness - 100.0 / 255.0).abs() < 1e-12);
+            }
+        }
+    }
+    // Alone in its neighbourhood the robot never waits.
+    assert_eq!(counts, vec![1875; 4]);
+}
+
+#[test]
+fn a_silent_neighbour_delays_only_until_the_timeout() {
+    let cfg = AdapterConfig {
+        evaluation_s: 1.0,
+        neighbour_timeout_s: 0.5,
+        ..AdapterConfig::default()
+    };
+    let (mut a, _) = RobotAdapter::new(
+        0,
+        5,
+        Neighbourhood::LBEST,
+        PsoParams::default(),
+        cfg,
+        rng(0),
+        0.0,
+    )
+    .unwrap();
+    assert_eq!(a.neighbours(), &[4, 1]);
+    let mut t = 0.0;
+    let mut broadcast = None;
+    while broadcast.is_none() {
+        t += DT;
+        broadcast = a.on_sample(t, 50.0).into_iter().find_map(|x| match x {
+            AdapterAction::Broadcast(m) => Some(m),
+            _ => None,
+        });
+    }
+    assert_eq!(broadcast.unwrap().iteration, 0);
+    // Robot 1 answers, robot 4 never does.
+    let mut other = broadcast_like(1, 0);
+    other.state.personal_best_fitness = 0.9;
+    assert!(a.on_neighbour(t, other).unwrap().is_empty());
+    assert!(a.poll(t + 0.49).is_empty());
+    assert_eq!(a.iteration(), 0);
+    let actions = a.poll(t + 0.5);
+    assert_eq!(
+        actions[0],
+        AdapterAction::Moved {
+            iteration: 0,
+            missing: vec![4]
+        }
+    );
+    assert!(matches!(
+        actions[1],
+        AdapterAction::Run {
+            iteration: 1,
+            evaluation: EvaluationKind::PersonalBest,
+            ..
+        }
+    ));
+    assert_eq!(a.iteration(), 1);
+}
+
+fn broadcast_like(robot_id: usize, iteration: u64) -> ParticleMessage {
+    let (a, _) = RobotAdapter::new(
+        robot_id,
+        5,
+        Neighbourhood::LBEST,
+        PsoParams::default(),
+        config(1.0),
+        rng(robot_id),
+        0.0,
+    )
+    .unwrap();
+    let mut state = a.particle().state();
+    state.personal_best_evaluations = 1;
+    state.personal_best_fitness = 0.5;
+    ParticleMessage {
+        robot_id,
+        iteration,
+        state,
+    }
+}
+
+#[test]
+fn bad_neighbour_messages_are_rejected_without_change() {
+    let (mut a, _) = RobotAdapter::new(
+        0,
+        5,
+        Neighbourhood::LBEST,
+        PsoParams::default(),
+        config(1.0),
+        rng(0),
+        0.0,
+    )
+    .unwrap();
+    assert_eq!(
+        a.on_neighbour(0.0, broadcast_like(2, 0)),
+        Err(Rejected::NotANeighbour(2))
+    );
+    assert!(matches!(
+        a.on_neighbour(0.0, broadcast_like(1, 2)),
+        Err(Rejected::WrongIteration { got: 2, current: 0 })
+    ));
+    let mut nan = broadcast_like(1, 0);
+    nan.state.personal_best[2] = f64::NAN;
+    assert!(matches!(
+        a.on_neighbour(0.0, nan),
+        Err(Rejected::Invalid(_))
+    ));
+    let mut short = broadcast_like(1, 0);
+    short.state.personal_best.pop();
+    assert!(matches!(
+        a.on_neighbour(0.0, short),
+        Err(Rejected::Invalid(_))
+    ));
+    let mut inf = broadcast_like(4, 0);
+    inf.state.personal_best_fitness = f64::INFINITY;
+    assert!(matches!(
+        a.on_neighbour(0.0, inf),
+        Err(Rejected::Invalid(_))
+    ));
+    // NaN time and NaN samples do not crash or end an evaluation.
+    assert!(a.on_sample(f64::NAN, 10.0).is_empty());
+    assert!(a.on_sample(0.1, f64::NAN).is_empty());
+    assert_eq!(a.iteration(), 0);
+    assert!(
+        RobotAdapter::new(
+            5,
+            5,
+            Neighbourhood::LBEST,
+            PsoParams::default(),
+            config(1.0),
+            rng(0),
+            0.0
+        )
+        .is_err()
+    );
+    assert!(
+        RobotAdapter::new(
+            0,
+            5,
+            Neighbourhood::LBEST,
+            PsoParams::default(),
+            config(f64::NAN),
+            rng(0),
+            0.0
+        )
+        .is_err()
+    );
+}
