@@ -36,6 +36,14 @@ pub struct ControllerConfig {
     /// A front/side proximity reading strictly above this is an obstacle. Default 150, about
     /// 4 cm on the e-puck's IR response curve.
     pub obstacle_threshold: f64,
+    /// What an intensity *equal* to the previous step's means. §3 keeps the bearing if the
+    /// intensity is "higher" and chooses a new one if it is "lower"; equality is neither.
+    /// `true` (default) follows the turn condition literally: only a lower reading makes
+    /// the robot turn. With noisy readings equality practically happens only at the
+    /// sensor's cap (255), within about 0.2 m of a P = 10 target, where `false` would turn
+    /// a robot away from the target it is about to reach. The choice changes the results
+    /// markedly; README "Reproduction: what we checked" has both.
+    pub keep_bearing_on_equal: bool,
     /// Mounting angles of `ps0`..`ps7` (CCW positive). Sensors with `|angle| <= 90°` are the
     /// front/side sensors watched while driving; negative angles are the right side.
     pub proximity_angles_rad: [f64; PROXIMITY_SENSORS],
@@ -56,6 +64,7 @@ impl ControllerConfig {
             control_step_s: 0.064,
             heading_tolerance_rad: 0.02,
             obstacle_threshold: 150.0,
+            keep_bearing_on_equal: true,
             proximity_angles_rad: geometry.proximity_angles_rad,
         }
     }

@@ -24,7 +24,8 @@ pub enum Phase {
 /// The outcome of the last step end (for tests and telemetry).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Decision {
-    /// The intensity was strictly higher than at the previous step end: same bearing.
+    /// The intensity was higher than at the previous step end (or equal, with
+    /// `ControllerConfig::keep_bearing_on_equal`): same bearing.
     KeepBearing,
     /// A robot within `RL_RANGE` perceived more than we do: head straight for it.
     TowardNeighbour {
@@ -285,7 +286,8 @@ impl ChemotaxisController {
         self.stats.steps_completed += 1;
         let rising = match &mut self.memory {
             Some(m) => {
-                let rising = obs.intensity > m.previous_intensity;
+                let rising = obs.intensity > m.previous_intensity
+                    || (self.config.keep_bearing_on_equal && obs.intensity == m.previous_intensity);
                 m.previous_intensity = obs.intensity;
                 rising
             }

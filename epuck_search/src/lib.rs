@@ -32,8 +32,8 @@
 //!   │          (drive ahead,   ◄── clear: bearing := heading,   from the busier side)
 //!   │           count distance)    distance so far is kept ──┘
 //!   │                 │ travelled >= STEP_SIZE: step end, compare intensity
-//!   │   higher ───────┤ (keep bearing, new step at once)
-//!   │                 │ lower or equal: new bearing (neighbour or random arc)
+//!   │   higher ───────┤ (keep bearing, new step at once; equal too by default)
+//!   │                 │ lower (or equal, if so configured): new bearing (neighbour or random arc)
 //!   │                 ▼
 //!   └── aligned ── Turning (turn in place, last command sized to land on the bearing)
 //! ```

@@ -12,6 +12,8 @@
 
 pub mod broad_phase;
 pub mod config;
+#[cfg(feature = "ros")]
+pub mod node;
 pub mod scenario;
 pub mod world;
 

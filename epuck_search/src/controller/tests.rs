@@ -135,8 +135,14 @@ fn params(step: f64, rl: f64, cw: f64, ccw: f64) -> SearchParams {
     }
 }
 
+/// Most tests trigger a bearing choice with an unchanged intensity, so they use the strict
+/// reading (equal counts as lower); the default (equal keeps the bearing) has its own test.
 fn controller(p: SearchParams) -> ChemotaxisController {
-    ChemotaxisController::try_new(ControllerConfig::default(), p).unwrap()
+    let config = ControllerConfig {
+        keep_bearing_on_equal: false,
+        ..ControllerConfig::default()
+    };
+    ChemotaxisController::try_new(config, p).unwrap()
 }
 
 /// `&[NeighbourReading]` cannot coerce to `&dyn NeighbourSensor` (the slice is unsized), so
@@ -541,13 +547,25 @@ fn reset_forgets_previous_intensity() {
 }
 
 #[test]
-fn equal_intensity_counts_as_lower() {
+fn equal_intensity_counts_as_lower_when_configured() {
     let mut ctrl = controller(params(0.5, 1.0, 0.0, 0.0));
     let mut rng = CountingRng::new(12);
     decide(&mut ctrl, 0.0, 50.0, 50.0, &[], &mut rng);
     assert_eq!(ctrl.phase(), Phase::Turning);
     assert_eq!(ctrl.previous_intensity(), Some(50.0));
     assert_eq!(rng.draws, 1);
+}
+
+#[test]
+fn equal_intensity_keeps_the_bearing_by_default() {
+    let mut ctrl =
+        ChemotaxisController::try_new(ControllerConfig::default(), params(0.5, 1.0, 0.0, 0.0))
+            .unwrap();
+    let mut rng = CountingRng::new(12);
+    decide(&mut ctrl, 0.0, 255.0, 255.0, &[], &mut rng);
+    assert_eq!(ctrl.phase(), Phase::Forward);
+    assert_eq!(ctrl.last_decision(), Some(Decision::KeepBearing));
+    assert_eq!(rng.draws, 0);
 }
 
 #[test]

@@ -1,0 +1,590 @@
+//! World state → ROS 2 messages, and `cmd_vel` → velocity command: small pure functions,
+//! unit-tested without DDS.
+//!
+//! Frames: the simulator's odometry is ground truth in the arena frame (origin at the
+//! arena's corner, walls at x = 0, x = width, y = 0, y = height), which all simulated
+//! robots share, so `odom` is one frame called `odom`; each robot's body is
+//! `<ns>/base_link` and its IR sensors `<ns>/ps0`..`<ns>/ps7`, with `<ns>` the robot's
+//! namespace without the leading `/` (e.g. `epuck_7/base_link`).
+
+use std::fmt;
+
+use epuck_interfaces::msg::builtin_interfaces::{Duration as RosDuration, Time};
+use epuck_interfaces::msg::epuck::{NeighbourReading, RelativeLocalisation, SwarmStatus};
+use epuck_interfaces::msg::geometry_msgs::{Point, Pose, Quaternion, Twist, Vector3};
+use epuck_interfaces::msg::nav_msgs::Odometry;
+use epuck_interfaces::msg::rosgraph_msgs::Clock;
+use epuck_interfaces::msg::sensor_msgs::{Illuminance, Range};
+use epuck_interfaces::msg::std_msgs::{ColorRGBA, Header};
+use epuck_interfaces::msg::visualization_msgs::{Marker, MarkerArray};
+use epuck_interfaces::robot::{PROXIMITY_SENSORS, VelocityCommand, wrap_angle};
+
+use super::session::Session;
+use crate::World;
+use crate::config::ProximityConfig;
+
+/// The shared arena/odometry frame.
+pub const ODOM_FRAME: &str = "odom";
+
+/// Sim time of the world's current step, exact in integer nanoseconds (step count times the
+/// control step rounded to the nanosecond), so stamps never drift.
+pub fn sim_time(world: &World) -> Time {
+    let step_ns = (world.config().control_step_s * 1e9).round();
+    if !(step_ns >= 0.0 && step_ns < i64::MAX as f64) {
+        return Time::MAX;
+    }
+    i64::try_from(world.steps())
+        .ok()
+        .and_then(|steps| steps.checked_mul(step_ns as i64))
+        .map_or(Time::MAX, Time::from_nanos)
+}
+
+pub fn clock(world: &World) -> Clock {
+    Clock {
+        clock: sim_time(world),
+    }
+}
+
+/// Frame names of one robot, made once.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotFrames {
+    pub base_link: String,
+    pub ps: [String; PROXIMITY_SENSORS],
+}
+
+impl RobotFrames {
+    /// Frames of the robot in namespace `namespace` (e.g. `/epuck_7`).
+    pub fn new(namespace: &str) -> Self {
+        let prefix = namespace.trim_start_matches('/');
+        Self {
+            base_link: format!("{prefix}/base_link"),
+            ps: std::array::from_fn(|k| format!("{prefix}/ps{k}")),
+        }
+    }
+}
+
+/// `odom` of robot `i`: ground-truth pose in the arena frame and the body twist the wheels
+/// actually produced in the last step (after saturation), covariances zero (unknown).
+pub fn odometry(world: &World, i: usize, frames: &RobotFrames) -> Odometry {
+    let geometry = &world.config().geometry;
+    Odometry::from_pose2(
+        Header::new(sim_time(world), ODOM_FRAME),
+        frames.base_link.clone(),
+        world.pose(i),
+        geometry.twist(world.wheel_speeds(i)),
+    )
+}
+
+/// `intensity` of robot `i`: `illuminance` is the perceived emission intensity of §4.1
+/// (η + Σ P/d², capped at the sensor's limit), variance 0 (unknown: the noise is |N(0, σ)|,
+/// not Gaussian).
+pub fn illuminance(world: &World, i: usize, frames: &RobotFrames) -> Illuminance {
+    Illuminance {
+        header: Header::new(sim_time(world), frames.base_link.clone()),
+        illuminance: world.intensity(i),
+        variance: 0.0,
+    }
+}
+
+/// The inverse of the IR response table: raw e-puck value → distance from the sensor.
+///
+/// Exists when the table's values strictly decrease with distance (the Webots e-puck
+/// table does: 4095 at 0 m to 67.19 at 0.07 m). Between two rows the inverse is linear, so
+/// `ProximityConfig::response_at(distance(v)) == v` for every value in the table's span.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IrInverse {
+    /// `(value, distance)`, values strictly decreasing.
+    rows: Vec<(f64, f64)>,
+}
+
+impl IrInverse {
+    pub fn new(table: &ProximityConfig) -> Option<Self> {
+        let rows: Vec<(f64, f64)> = table.response.iter().map(|r| (r[1], r[0])).collect();
+        let decreasing = rows.len() >= 2
+            && rows.iter().all(|(v, d)| v.is_finite() && d.is_finite())
+            && rows.windows(2).all(|w| w[1].0 < w[0].0 && w[1].1 > w[0].1);
+        decreasing.then_some(Self { rows })
+    }
+
+    pub fn min_range_m(&self) -> f64 {
+        self.rows[0].1
+    }
+
+    pub fn max_range_m(&self) -> f64 {
+        self.rows[self.rows.len() - 1].1
+    }
+
+    /// Distance for a raw value: values at or above the first row give the table's first
+    /// distance; the last row's value (what the sensor reads with nothing in range) and
+    /// anything below give `+∞` (REP 117: nothing detected); NaN gives NaN.
+    pub fn distance_m(&self, value: f64) -> f64 {
+        if value.is_nan() {
+            return f64::NAN;
+        }
+        let (first, last) = (self.rows[0], self.rows[self.rows.len() - 1]);
+        if value >= first.0 {
+            return first.1;
+        }
+        if value <= last.0 {
+            return f64::INFINITY;
+        }
+        for w in self.rows.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            if value >= b.0 {
+                let t = (a.0 - value) / (a.0 - b.0);
+                return a.1 + t * (b.1 - a.1);
+            }
+        }
+        f64::INFINITY
+    }
+}
+
+/// The raw IR value a `ps<k>` range stands for, for a subscriber that wants the e-puck's
+/// units back (a controller written against raw values): `+∞` (nothing in range) gives the
+/// table's clear value, other ranges go through the forward table. NaN stays NaN.
+pub fn range_to_raw(range_m: f64, table: &ProximityConfig) -> f64 {
+    if range_m.is_nan() {
+        f64::NAN
+    } else if range_m == f64::INFINITY {
+        table.clear_value()
+    } else {
+        table.response_at(range_m).0
+    }
+}
+
+/// `ps0`..`ps7` of robot `i` as `sensor_msgs/Range` (INFRARED): the raw reading turned into
+/// a distance from the sensor by [`IrInverse`]; `+∞` when nothing is in range. Without an
+/// inverse (a user table that is not strictly decreasing) `range` is NaN, REP 117's
+/// "invalid reading". `field_of_view` is 0: the simulated sensor is one ray. `variance` 0
+/// (unknown).
+pub fn proximity_ranges(
+    world: &World,
+    i: usize,
+    inverse: Option<&IrInverse>,
+    frames: &RobotFrames,
+) -> [Range; PROXIMITY_SENSORS] {
+    let stamp = sim_time(world);
+    let raw = world.proximity(i);
+    let table = &world.config().proximity;
+    let (min_range, max_range) = match inverse {
+        Some(inv) => (inv.min_range_m(), inv.max_range_m()),
+        None => (
+            table.response.first().map_or(0.0, |r| r[0]),
+            table.range_m(),
+        ),
+    };
+    std::array::from_fn(|k| Range {
+        header: Header::new(stamp, frames.ps[k].clone()),
+        radiation_type: Range::INFRARED,
+        field_of_view: 0.0,
+        min_range: min_range as f32,
+        max_range: max_range as f32,
+        range: inverse.map_or(f64::NAN, |inv| inv.distance_m(raw[k])) as f32,
+        variance: 0.0,
+    })
+}
+
+/// `relative_localisation` of robot `i`: every other robot within the board's hardware
+/// range (`range_and_bearing.range_m`), in index order, with its id, centre distance,
+/// bearing relative to `i`'s heading and its latest perceived intensity: the same readings
+/// as `World::for_each_neighbour` (a unit test checks it), plus the ids.
+pub fn relative_localisation(
+    world: &World,
+    i: usize,
+    frames: &RobotFrames,
+) -> RelativeLocalisation {
+    let range = world.config().range_and_bearing.range_m;
+    let range2 = range * range;
+    let me = world.pose(i);
+    let mut neighbours = Vec::new();
+    for j in 0..world.robot_count() {
+        if j == i {
+            continue;
+        }
+        let other = world.pose(j);
+        let (dx, dy) = (other.x_m - me.x_m, other.y_m - me.y_m);
+        let d2 = dx * dx + dy * dy;
+        if d2 <= range2 {
+            neighbours.push(NeighbourReading {
+                robot_id: j as u32,
+                range_m: d2.sqrt(),
+                bearing_rad: wrap_angle(dy.atan2(dx) - me.heading_rad),
+                intensity: world.intensity(j),
+            });
+        }
+    }
+    RelativeLocalisation {
+        header: Header::new(sim_time(world), frames.base_link.clone()),
+        neighbours,
+    }
+}
+
+/// `/swarm/status` for the session's current step.
+pub fn swarm_status(session: &Session, real_time_factor: f64) -> SwarmStatus {
+    let world = session.world();
+    SwarmStatus {
+        stamp: sim_time(world),
+        iteration: session.iteration(),
+        evaluation: session.evaluation_in_iteration(),
+        targets_found: world.targets_found(),
+        targets_found_in_evaluation: session.targets_found_in_evaluation(),
+        sim_time_s: world.time_s(),
+        real_time_factor: if real_time_factor.is_finite() {
+            real_time_factor
+        } else {
+            0.0
+        },
+    }
+}
+
+/// Why a `cmd_vel` was rejected.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TwistError {
+    /// `linear.x` or `angular.z` is NaN or infinite.
+    NonFinite,
+}
+
+impl fmt::Display for TwistError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NonFinite => f.write_str("linear.x or angular.z is not finite"),
+        }
+    }
+}
+
+/// The velocity command of a `cmd_vel`: `linear.x` and `angular.z`, as the e-puck driver
+/// reads them (the other components cannot be driven and are ignored). Non-finite values
+/// are rejected; finite ones beyond the wheels' limits are saturated by the world
+/// (`EpuckGeometry::wheel_speeds`, keeping the curvature).
+pub fn command_from_twist(t: &Twist) -> Result<VelocityCommand, TwistError> {
+    if t.linear.x.is_finite() && t.angular.z.is_finite() {
+        Ok(VelocityCommand::from(t))
+    } else {
+        Err(TwistError::NonFinite)
+    }
+}
+
+/// `/swarm/markers` for RViz, in the `odom` (arena) frame: the arena's walls (ns `arena`),
+/// one cylinder per robot (ns `robots`, id = robot index) with an arrow for its heading
+/// (ns `headings`), and one disc per target with the found radius (ns `targets`). Markers
+/// last until replaced; a `DELETEALL` first clears targets of an earlier, larger set.
+pub fn markers(world: &World) -> MarkerArray {
+    let cfg = world.config();
+    let stamp = sim_time(world);
+    let header = || Header::new(stamp, ODOM_FRAME);
+    let flat = |x: f64, y: f64, z: f64| Pose {
+        position: Point::new(x, y, z),
+        orientation: Quaternion::IDENTITY,
+    };
+    let base = |ns: &str, id: i32, r#type: i32| Marker {
+        header: header(),
+        ns: ns.into(),
+        id,
+        r#type,
+        action: Marker::ADD,
+        lifetime: RosDuration::ZERO,
+        ..Marker::default()
+    };
+    let mut out = Vec::with_capacity(2 + 2 * world.robot_count() + world.targets().len());
+    out.push(Marker {
+        action: Marker::DELETEALL,
+        ..base("targets", 0, Marker::SPHERE)
+    });
+    let (w, h) = (cfg.arena.width_m, cfg.arena.height_m);
+    out.push(Marker {
+        pose: flat(0.0, 0.0, 0.0),
+        scale: Vector3::new(0.02, 0.0, 0.0),
+        color: ColorRGBA::new(0.6, 0.6, 0.6, 1.0),
+        points: [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h), (0.0, 0.0)]
+            .iter()
+            .map(|&(x, y)| Point::new(x, y, 0.0))
+            .collect(),
+        ..base("arena", 0, Marker::LINE_STRIP)
+    });
+    let r = cfg.geometry.body_radius_m;
+    for i in 0..world.robot_count() {
+        let p = world.pose(i);
+        out.push(Marker {
+            pose: flat(p.x_m, p.y_m, 0.025),
+            scale: Vector3::new(2.0 * r, 2.0 * r, 0.05),
+            color: ColorRGBA::new(0.1, 0.5, 0.9, 1.0),
+            ..base("robots", i as i32, Marker::CYLINDER)
+        });
+        out.push(Marker {
+            pose: Pose {
+                position: Point::new(p.x_m, p.y_m, 0.06),
+                orientation: Quaternion::from_yaw(p.heading_rad),
+            },
+            scale: Vector3::new(2.0 * r, 0.01, 0.01),
+            color: ColorRGBA::new(1.0, 1.0, 1.0, 1.0),
+            ..base("headings", i as i32, Marker::ARROW)
+        });
+    }
+    let found = cfg.emission.found_radius_m.max(0.01);
+    for (t, target) in world.targets().iter().enumerate() {
+        out.push(Marker {
+            pose: flat(target.x_m, target.y_m, 0.005),
+            scale: Vector3::new(2.0 * found, 2.0 * found, 0.01),
+            color: ColorRGBA::new(1.0, 0.6, 0.0, 0.8),
+            ..base("targets", t as i32, Marker::CYLINDER)
+        });
+    }
+    MarkerArray { markers: out }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::WorldConfig;
+    use crate::node::config::BetweenEvaluations;
+    use crate::{Scenario, Target};
+    use epuck_interfaces::robot::{NeighbourSensor, Pose2};
+
+    fn world(robots: usize, seed: u64) -> World {
+        World::new(
+            WorldConfig {
+                robots,
+                ..WorldConfig::default()
+            },
+            3,
+            10.0,
+            seed,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn stamps_count_steps_exactly() {
+        let mut w = world(2, 1);
+        assert_eq!(sim_time(&w), Time::ZERO);
+        for _ in 0..1875 {
+            w.step(&[VelocityCommand::STOP; 2]).unwrap();
+        }
+        assert_eq!(sim_time(&w), Time::new(120, 0));
+        assert_eq!(clock(&w).clock, Time::new(120, 0));
+    }
+
+    #[test]
+    fn odometry_is_the_ground_truth_pose_and_wheel_twist() {
+        let mut w = world(3, 2);
+        let cmd = VelocityCommand {
+            linear_m_s: 0.05,
+            angular_rad_s: 0.5,
+        };
+        w.step(&[cmd, VelocityCommand::STOP, VelocityCommand::STOP])
+            .unwrap();
+        let frames = RobotFrames::new("/epuck_0");
+        let o = odometry(&w, 0, &frames);
+        assert_eq!(o.header.frame_id, "odom");
+        assert_eq!(o.child_frame_id, "epuck_0/base_link");
+        assert_eq!(o.header.stamp, Time::new(0, 64_000_000));
+        let p = w.pose(0);
+        let back = o.pose2().unwrap();
+        assert_eq!((back.x_m, back.y_m), (p.x_m, p.y_m));
+        assert!((back.heading_rad - p.heading_rad).abs() < 1e-12);
+        assert!((o.twist.twist.linear.x - 0.05).abs() < 1e-12);
+        assert!((o.twist.twist.angular.z - 0.5).abs() < 1e-12);
+        assert!(o.pose.covariance.iter().all(|&c| c == 0.0));
+    }
+
+    #[test]
+    fn illuminance_is_the_perceived_intensity() {
+        let w = world(4, 3);
+        let frames = RobotFrames::new("/swarm/epuck_2");
+        let m = illuminance(&w, 2, &frames);
+        assert_eq!(m.illuminance, w.intensity(2));
+        assert_eq!(m.header.frame_id, "swarm/epuck_2/base_link");
+    }
+
+    #[test]
+    fn ir_inverse_inverts_the_webots_table() {
+        let table = ProximityConfig::default();
+        let inv = IrInverse::new(&table).expect("the default table is strictly decreasing");
+        assert_eq!(inv.min_range_m(), 0.0);
+        assert_eq!(inv.max_range_m(), 0.07);
+        for row in &table.response[..table.response.len() - 1] {
+            assert!((inv.distance_m(row[1]) - row[0]).abs() < 1e-12, "{row:?}");
+        }
+        for d in [0.001, 0.0123, 0.025, 0.0449, 0.0699] {
+            let v = table.response_at(d).0;
+            assert!((inv.distance_m(v) - d).abs() < 1e-12, "{d}");
+            assert!((range_to_raw(inv.distance_m(v), &table) - v).abs() < 1e-9);
+        }
+        assert_eq!(inv.distance_m(5000.0), 0.0);
+        assert_eq!(inv.distance_m(table.clear_value()), f64::INFINITY);
+        assert_eq!(inv.distance_m(10.0), f64::INFINITY);
+        assert!(inv.distance_m(f64::NAN).is_nan());
+        assert_eq!(range_to_raw(f64::INFINITY, &table), table.clear_value());
+    }
+
+    #[test]
+    fn a_table_without_inverse_gives_nan_ranges() {
+        let mut table = ProximityConfig::default();
+        table.response[3][1] = 3000.0; // no longer decreasing
+        assert!(IrInverse::new(&table).is_none());
+        assert!(
+            IrInverse::new(&ProximityConfig {
+                response: vec![[0.0, 1.0, 0.0]]
+            })
+            .is_none()
+        );
+        let mut cfg = WorldConfig {
+            robots: 1,
+            ..WorldConfig::default()
+        };
+        cfg.proximity = table;
+        let w = World::new(cfg, 0, 10.0, 1).unwrap();
+        let r = proximity_ranges(&w, 0, None, &RobotFrames::new("/epuck_0"));
+        assert!(r.iter().all(|m| m.range.is_nan()));
+        assert!(r.iter().all(|m| m.max_range == 0.07_f32));
+    }
+
+    #[test]
+    fn a_robot_facing_a_wall_sees_it_on_its_front_sensors_only() {
+        let mut w = world(1, 4);
+        // Facing the wall x = 0 from 0.037 + 0.02 m: the front sensors (ps0 at −15°, ps7 at
+        // +15°) are ≈ 0.02 m from it along their rays, the back ones see nothing.
+        w.set_pose(
+            0,
+            Pose2 {
+                x_m: 0.057,
+                y_m: 2.0,
+                heading_rad: std::f64::consts::PI,
+            },
+        );
+        let inv = IrInverse::new(&w.config().proximity).unwrap();
+        let r = proximity_ranges(&w, 0, Some(&inv), &RobotFrames::new("/epuck_0"));
+        assert_eq!(r[0].header.frame_id, "epuck_0/ps0");
+        assert!(r.iter().all(|m| m.radiation_type == Range::INFRARED));
+        for k in [0, 7] {
+            let d = r[k].range;
+            // The ray from the mount point (0.035 m out at ±15°) to the wall, with noise.
+            let expect = (0.057 - 0.035 * (15f64.to_radians()).cos()) / 15f64.to_radians().cos();
+            assert!((d as f64 - expect).abs() < 0.004, "ps{k}: {d} vs {expect}");
+        }
+        for k in [3, 4] {
+            assert_eq!(r[k].range, f32::INFINITY, "ps{k} looks away from the wall");
+        }
+    }
+
+    #[test]
+    fn relative_localisation_matches_the_worlds_sensor_and_names_robots() {
+        let mut cfg = WorldConfig {
+            robots: 20,
+            ..WorldConfig::default()
+        };
+        cfg.range_and_bearing.range_m = 1.5;
+        let w = World::new(cfg, 3, 10.0, 7).unwrap();
+        let frames = RobotFrames::new("/epuck_5");
+        let m = relative_localisation(&w, 5, &frames);
+        let mut expected = Vec::new();
+        w.robot(5)
+            .for_each_within(f64::INFINITY, &mut |r| expected.push(r));
+        assert_eq!(m.neighbours.len(), expected.len());
+        assert!(
+            m.neighbours.len() < 19,
+            "the 1.5-m range must exclude someone"
+        );
+        for (got, want) in m.neighbours.iter().zip(&expected) {
+            assert_eq!(got.range_m, want.range_m);
+            assert_eq!(got.bearing_rad, want.bearing_rad);
+            assert_eq!(got.intensity, w.intensity(got.robot_id as usize));
+            assert_eq!(got.intensity, want.intensity);
+            assert_ne!(got.robot_id, 5);
+            let o = w.pose(got.robot_id as usize);
+            let me = w.pose(5);
+            assert!(((o.x_m - me.x_m).hypot(o.y_m - me.y_m) - got.range_m).abs() < 1e-12);
+        }
+        assert!(
+            m.neighbours
+                .windows(2)
+                .all(|p| p[0].robot_id < p[1].robot_id)
+        );
+    }
+
+    #[test]
+    fn swarm_status_reports_the_session() {
+        let mut s = Session::with_parts(
+            WorldConfig {
+                robots: 1,
+                ..WorldConfig::default()
+            },
+            Scenario::paper_static(),
+            3,
+            10,
+            2,
+            BetweenEvaluations::Keep,
+        )
+        .unwrap();
+        for _ in 0..25 {
+            s.step(&[VelocityCommand::STOP]).unwrap();
+        }
+        let p = s.world().pose(0);
+        s.world_mut().set_target(
+            0,
+            Target {
+                x_m: p.x_m,
+                y_m: p.y_m,
+                power: 10.0,
+            },
+        );
+        s.step(&[VelocityCommand::STOP]).unwrap();
+        let st = swarm_status(&s, f64::NAN);
+        assert_eq!(st.iteration, 1);
+        assert_eq!(st.evaluation, 0);
+        assert!(st.targets_found >= 1 && st.targets_found_in_evaluation >= 1);
+        assert_eq!(st.stamp, Time::from_nanos(26 * 64_000_000));
+        assert!((st.sim_time_s - 26.0 * 0.064).abs() < 1e-12);
+        assert_eq!(st.real_time_factor, 0.0);
+    }
+
+    #[test]
+    fn twists_are_checked() {
+        let mut t = Twist::default();
+        t.linear.x = 0.1;
+        t.angular.z = -1.0;
+        t.linear.y = f64::NAN; // not driven, ignored
+        assert_eq!(
+            command_from_twist(&t),
+            Ok(VelocityCommand {
+                linear_m_s: 0.1,
+                angular_rad_s: -1.0
+            })
+        );
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut a = t;
+            a.linear.x = bad;
+            assert_eq!(command_from_twist(&a), Err(TwistError::NonFinite));
+            let mut b = t;
+            b.angular.z = bad;
+            assert_eq!(command_from_twist(&b), Err(TwistError::NonFinite));
+        }
+        // Huge but finite: accepted here, saturated by the wheels.
+        t.linear.x = 1e300;
+        assert!(command_from_twist(&t).is_ok());
+    }
+
+    #[test]
+    fn markers_show_arena_robots_and_targets() {
+        let w = world(4, 9);
+        let m = markers(&w);
+        let count = |ns: &str| {
+            m.markers
+                .iter()
+                .filter(|k| k.ns == ns && k.action == Marker::ADD)
+                .count()
+        };
+        assert_eq!(count("robots"), 4);
+        assert_eq!(count("headings"), 4);
+        assert_eq!(count("targets"), 3);
+        assert_eq!(count("arena"), 1);
+        assert_eq!(m.markers[0].action, Marker::DELETEALL);
+        assert!(m.markers.iter().all(|k| k.header.frame_id == "odom"));
+        let r2 = m
+            .markers
+            .iter()
+            .find(|k| k.ns == "robots" && k.id == 2)
+            .unwrap();
+        assert_eq!(r2.pose.position.x, w.pose(2).x_m);
+    }
+}

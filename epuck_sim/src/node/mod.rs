@@ -1,0 +1,137 @@
+//! The simulator as a ROS 2 node (cargo feature `ros`, binary `epuck_sim_node`).
+//!
+//! The node owns the [`World`](crate::World) and the clock. It is a thin shell: world state
+//! → messages in [`convert`] (pure functions), the stepping protocol's bookkeeping in
+//! [`lockstep`] and [`session`] (pure), flags and files in [`config`], and the DDS loop in
+//! [`dds`] (ros2-client 0.12 over rustdds, one participant, one node `/epuck_sim`).
+//!
+//! # Topics
+//!
+//! Robot `i` lives under the namespace `/<prefix>_<i>` (`--namespace-prefix`, default
+//! `epuck`, so `/epuck_7`), with the relative names of the cyberbotics `epuck_ros2` driver
+//! where it has a topic for the same thing, so a real e-puck can take a simulated robot's
+//! place:
+//!
+//! | topic | type | direction | content |
+//! | --- | --- | --- | --- |
+//! | `/clock` | rosgraph_msgs/Clock | out | sim time of the current step |
+//! | `/swarm/status` | epuck_interfaces/SwarmStatus | out | iteration, evaluation, targets found (group fitness), sim time, real-time factor |
+//! | `/swarm/markers` | visualization_msgs/MarkerArray | out, 10 Hz wall | arena, robots, headings, targets (frame `odom`) |
+//! | `<ns>/odom` | nav_msgs/Odometry | out | ground-truth pose in frame `odom` (the arena), body twist, child frame `<ns>/base_link` |
+//! | `<ns>/intensity` | sensor_msgs/Illuminance | out | `illuminance` = perceived emission intensity (§4.1) |
+//! | `<ns>/ps0`..`ps7` | sensor_msgs/Range | out | IR proximity as a distance from the sensor (INFRARED; `+inf` = nothing in range) |
+//! | `<ns>/relative_localisation` | epuck_interfaces/RelativeLocalisation | out | every other robot within the board's range: id, range, bearing, shared intensity |
+//! | `<ns>/cmd_vel` | geometry_msgs/Twist | in | `linear.x`, `angular.z`; non-finite commands rejected |
+//!
+//! Every message of a step carries the step's sim time as its stamp.
+//!
+//! # QoS
+//!
+//! Writers: reliable, volatile, keep last 10 ([`dds::writer_qos`]). A reliable writer serves
+//! rclpy subscribers with the default profile (reliable) and sensor-data ones (best effort)
+//! alike. Reader (`cmd_vel`): reliable, volatile, keep last 10 ([`dds::reader_qos`]),
+//! matching rclpy's default publisher; a best-effort `cmd_vel` publisher does not match.
+//!
+//! # Stepping
+//!
+//! *Lockstep* (default): publish step k; wait until every robot with a controller has sent
+//! a command after that publish (DDS source timestamp; `--answers-by arrival` for
+//! controllers whose clocks are not synchronised with ours), or until `--lockstep-timeout-ms`
+//! (200 ms); step with the latest commands (late robots keep their last one, robots that
+//! never sent one stand still); repeat. A robot has a controller when discovery shows a
+//! reliable Twist writer on its `cmd_vel` or it has sent a command; one that misses
+//! `--give-up-after-steps` (5) steps in a row is no longer waited for until it sends again.
+//! So a partly driven swarm runs as fast as its controllers, and a vanished controller
+//! costs five timeouts once. `--wait-for-robots N` holds step 0 until N robots are
+//! connected (a controller, and a reader on `odom`).
+//! *Real time*: step every `control_step_s / --rate` wall seconds with the latest commands.
+//!
+//! Input: a `cmd_vel` with a non-finite `linear.x` or `angular.z` is rejected (the robot
+//! keeps its last valid command; the rejection still counts as the robot's answer); a
+//! sample that does not decode as a Twist is dropped and is no answer. Both are counted and
+//! the first ten of each are logged; nothing a peer sends can stop the node.
+//! `ROS_DOMAIN_ID` is read from the environment (ros2-client does not).
+//!
+//! Scenario phases switch and (with `between_evaluations = "respawn"`) robots are placed
+//! again at evaluation boundaries counted in steps, as in the in-process run
+//! ([`session`]).
+
+pub mod config;
+pub mod convert;
+pub mod dds;
+pub mod lockstep;
+pub mod session;
+
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use clap::Parser;
+
+pub use config::{Args, Mode, Settings, SimFileConfig};
+pub use dds::{NodeError, Summary, run, run_with_context};
+
+/// The binary's entry point: parse flags, read the file and `ROS_DOMAIN_ID`, run.
+pub fn main() -> ExitCode {
+    let args = Args::parse();
+    let file = match &args.config {
+        Some(path) => match SimFileConfig::load(path) {
+            Ok(f) => f,
+            Err(e) => {
+                eprintln!("epuck_sim_node: {e}");
+                return ExitCode::from(2);
+            }
+        },
+        None => SimFileConfig::default(),
+    };
+    let domain = std::env::var("ROS_DOMAIN_ID").ok();
+    let settings = match Settings::resolve(&args, file, domain.as_deref()) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("epuck_sim_node: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = Arc::clone(&stop);
+        let first = AtomicBool::new(true);
+        if let Err(e) = ctrlc::set_handler(move || {
+            if !first.swap(false, Ordering::Relaxed) {
+                // Second signal: leave now.
+                std::process::exit(130);
+            }
+            stop.store(true, Ordering::Relaxed);
+        }) {
+            eprintln!("epuck_sim_node: cannot install the signal handler: {e}");
+        }
+    }
+    let summary_json = settings.summary_json;
+    match run(settings, stop) {
+        Ok(summary) => {
+            eprintln!(
+                "[epuck_sim] done: {} steps, {:.1} s sim in {:.1} s wall ({:.0} steps/s, {:.1}x real time), {} timed-out steps, {} rejected and {} malformed commands, {} targets found",
+                summary.steps,
+                summary.sim_time_s,
+                summary.wall_s,
+                summary.steps_per_s,
+                summary.real_time_factor,
+                summary.timed_out_steps,
+                summary.rejected_commands,
+                summary.malformed_messages,
+                summary.targets_found
+            );
+            if summary_json {
+                match serde_json::to_string(&summary) {
+                    Ok(line) => println!("{line}"),
+                    Err(e) => eprintln!("epuck_sim_node: summary: {e}"),
+                }
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("epuck_sim_node: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

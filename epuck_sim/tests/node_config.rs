@@ -1,0 +1,77 @@
+//! The node binary's configuration: a bad file is refused with a message, and a scenario
+//! from a file switches phases at the right PSO iteration (counted in sim time) while the
+//! node runs, reported on stderr and in the summary.
+//!
+//! Run inside the private network namespace:
+//! `tools/netns-run cargo test -p epuck_sim --features ros --test node_config`.
+
+mod node_support;
+
+use std::time::Duration;
+
+use node_support::{Sim, require_private_netns};
+
+fn write(name: &str, text: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!(
+        "epuck_sim_node_config_{}_{name}",
+        std::process::id()
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn a_bad_configuration_is_refused_with_a_message() {
+    require_private_netns();
+    let bad = write("bad.toml", "[world]\nrobotz = 3\n");
+    let out = Sim::start(41, &["--config", bad.to_str().unwrap()]).wait(Duration::from_secs(20));
+    assert_eq!(out.status.code(), Some(2), "{}", out.stderr);
+    assert!(out.stderr.contains("robotz"), "{}", out.stderr);
+    let out = Sim::start(41, &["--rate=-1", "--mode", "realtime"]).wait(Duration::from_secs(20));
+    assert_eq!(out.status.code(), Some(2));
+    assert!(out.stderr.contains("--rate"), "{}", out.stderr);
+    let out = Sim::start(41, &["--robots", "5000"]).wait(Duration::from_secs(20));
+    assert_eq!(out.status.code(), Some(1), "{}", out.stderr);
+    assert!(out.stderr.contains("place"), "{}", out.stderr);
+    let _ = std::fs::remove_dir_all(bad.parent().unwrap());
+}
+
+#[test]
+fn a_scenario_from_a_file_switches_phase_at_its_iteration() {
+    require_private_netns();
+    // 0.64-s evaluations = 10 steps, 2 per iteration: phase 1 from iteration 3 = step 60.
+    let cfg = write(
+        "scenario.toml",
+        r#"
+            seed = 4
+            evaluation_s = 0.64
+            iterations = 10          # the experiment's key: ignored, with a note
+            [scenario]
+            name = "switch"
+            phases = [{ from_iteration = 0, targets = 2, power = 3.0 },
+                      { from_iteration = 3, targets = 7, power = 10.0 }]
+            [world]
+            robots = 5
+        "#,
+    );
+    let out = Sim::start(42, &["--config", cfg.to_str().unwrap(), "--steps", "75"])
+        .wait(Duration::from_secs(30));
+    assert!(out.status.success(), "{}", out.stderr);
+    let s = out.json();
+    assert_eq!(s["robots"], 5);
+    assert_eq!(s["steps"], 75);
+    assert_eq!(s["iteration"], 3);
+    assert!(
+        out.stderr
+            .contains("iteration 3: scenario phase 1 (7 targets of power 10)"),
+        "{}",
+        out.stderr
+    );
+    assert!(
+        out.stderr
+            .contains("`iterations` is not a simulator setting")
+    );
+    let _ = std::fs::remove_dir_all(cfg.parent().unwrap());
+}

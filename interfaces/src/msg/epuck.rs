@@ -1,0 +1,169 @@
+//! Our messages, ROS package `epuck_interfaces` (`interfaces/msg/*.msg`; the fields, their
+//! order and types are checked against those files by `interfaces/tests/msg_files.rs`).
+
+use serde::{Deserialize, Serialize};
+
+use super::builtin_interfaces::Time;
+use super::ros_message_type;
+use super::std_msgs::Header;
+use crate::robot;
+
+/// `epuck_interfaces/ParticleState`: one robot's PSO particle state on the neighbourhood
+/// topic, broadcast after each iteration's two evaluations (§4.1). Mirrors
+/// `pso_adapter::ParticleState` plus who sent it and when.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct ParticleState {
+    /// Sender: robot (and particle) index, as in the namespace `epuck_<robot_id>`.
+    pub robot_id: u32,
+    /// PSO iteration this state is the result of, 0-based.
+    pub iteration: u64,
+    /// Personal best in the PSO's normalised space, unbounded (not clamped; §4.1), in the
+    /// order STEP_SIZE, RL_RANGE, CW_LIMIT, CCW_LIMIT (§3).
+    pub personal_best: Vec<f64>,
+    /// Running mean of all evaluations of `personal_best` (fitness, 1.0 = intensity 255);
+    /// meaningful only if `personal_best_evaluations > 0`.
+    pub personal_best_fitness: f64,
+    /// Number of evaluations averaged into `personal_best_fitness`; 0 = not evaluated yet.
+    pub personal_best_evaluations: u32,
+}
+
+/// `epuck_interfaces/NeighbourReading`: one robot seen by a range-and-bearing board, with the
+/// intensity it last shared (§3).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct NeighbourReading {
+    /// The robot seen: its index, as in the namespace `epuck_<robot_id>`.
+    pub robot_id: u32,
+    /// Centre-to-centre distance, metres.
+    pub range_m: f64,
+    /// Direction relative to the observer's heading, radians, counter-clockwise positive,
+    /// in (−π, π].
+    pub bearing_rad: f64,
+    /// The seen robot's most recent perceived emission intensity.
+    pub intensity: f64,
+}
+
+impl NeighbourReading {
+    /// The message for `reading` of robot `robot_id`.
+    pub fn new(robot_id: u32, reading: robot::NeighbourReading) -> Self {
+        Self {
+            robot_id,
+            range_m: reading.range_m,
+            bearing_rad: reading.bearing_rad,
+            intensity: reading.intensity,
+        }
+    }
+}
+
+impl From<&NeighbourReading> for robot::NeighbourReading {
+    /// The controller's view of the reading (it does not need the id).
+    fn from(m: &NeighbourReading) -> Self {
+        Self {
+            range_m: m.range_m,
+            bearing_rad: m.bearing_rad,
+            intensity: m.intensity,
+        }
+    }
+}
+
+impl From<NeighbourReading> for robot::NeighbourReading {
+    fn from(m: NeighbourReading) -> Self {
+        Self::from(&m)
+    }
+}
+
+/// `epuck_interfaces/RelativeLocalisation`: what one robot's range-and-bearing board reports
+/// at one instant (§3).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct RelativeLocalisation {
+    /// Time of the readings and the observer's body frame.
+    pub header: Header,
+    /// Every robot the board sees, in the sensor's order.
+    pub neighbours: Vec<NeighbourReading>,
+}
+
+impl RelativeLocalisation {
+    /// The readings as the controller's [`robot::NeighbourReading`]s; a slice of them is a
+    /// [`robot::NeighbourSensor`] (which skips readings with non-finite fields when choosing
+    /// the brightest neighbour).
+    pub fn readings(&self) -> Vec<robot::NeighbourReading> {
+        self.neighbours.iter().map(Into::into).collect()
+    }
+}
+
+/// `epuck_interfaces/SearchParameters`: the four free parameters of the search algorithm
+/// (§3) in physical units. Mirrors `epuck_search::SearchParams` field for field (the
+/// conversion lives in `epuck_search`, which depends on this crate).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct SearchParameters {
+    /// STEP_SIZE, metres.
+    pub step_size_m: f64,
+    /// RL_RANGE, metres.
+    pub rl_range_m: f64,
+    /// CW_LIMIT, radians.
+    pub cw_limit_rad: f64,
+    /// CCW_LIMIT, radians.
+    pub ccw_limit_rad: f64,
+}
+
+/// `epuck_interfaces/SwarmStatus`: progress of the whole swarm (group fitness and where the
+/// adaptation stands), published by the simulator.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct SwarmStatus {
+    /// Sim time of this status.
+    pub stamp: Time,
+    /// PSO iteration in progress, 0-based.
+    pub iteration: u64,
+    /// Evaluation within the iteration: 0 = personal bests re-evaluated, 1 = new positions.
+    pub evaluation: u32,
+    /// Targets found by the swarm since the start.
+    pub targets_found: u64,
+    /// Targets found by the swarm in the current evaluation.
+    pub targets_found_in_evaluation: u64,
+    /// Simulated time since the start, seconds.
+    pub sim_time_s: f64,
+    /// Simulated seconds per wall-clock second.
+    pub real_time_factor: f64,
+}
+
+ros_message_type!(
+    ParticleState => "epuck_interfaces",
+    NeighbourReading => "epuck_interfaces",
+    RelativeLocalisation => "epuck_interfaces",
+    SearchParameters => "epuck_interfaces",
+    SwarmStatus => "epuck_interfaces",
+);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::NeighbourSensor;
+
+    #[test]
+    fn neighbour_readings_convert_both_ways() {
+        let r = robot::NeighbourReading {
+            range_m: 0.8,
+            bearing_rad: -1.0,
+            intensity: 42.0,
+        };
+        let m = NeighbourReading::new(7, r);
+        assert_eq!(m.robot_id, 7);
+        assert_eq!(robot::NeighbourReading::from(m), r);
+        let rl = RelativeLocalisation {
+            header: Header::default(),
+            neighbours: vec![
+                m,
+                NeighbourReading::new(
+                    9,
+                    robot::NeighbourReading {
+                        range_m: 2.5,
+                        intensity: 99.0,
+                        ..r
+                    },
+                ),
+            ],
+        };
+        let readings = rl.readings();
+        assert_eq!(readings.len(), 2);
+        assert_eq!(readings[..].brightest_within(1.0, 0.0), Some(r));
+    }
+}
