@@ -44,18 +44,13 @@ enum Command {
     Aggregate(reproduce::AggregateArgs),
 }
 
-/// Flags override the configuration file, which overrides the defaults.
+/// The options every run of an adaptation shares (`adapt` and `reproduce`): flags override
+/// the configuration file, which overrides the paper's defaults.
 #[derive(Debug, Args)]
-struct AdaptArgs {
+pub(crate) struct RunOptions {
     /// TOML configuration file (see `swarm config`); missing fields take the defaults.
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
-    /// Particle neighbourhood: lbest, ibest, gbest or ring:K.
-    #[arg(long, value_name = "NAME")]
-    neighbourhood: Option<Neighbourhood>,
-    /// Scenario: static (3 targets, P = 10) or non-static (§5).
-    #[arg(long, value_name = "NAME")]
-    scenario: Option<String>,
     /// Number of robots (= swarm size).
     #[arg(long)]
     robots: Option<usize>,
@@ -65,12 +60,52 @@ struct AdaptArgs {
     /// Length of one evaluation in simulated seconds.
     #[arg(long, value_name = "SECONDS")]
     evaluation_s: Option<f64>,
-    /// Master seed.
-    #[arg(long)]
-    seed: Option<u64>,
     /// Between evaluations robots keep their places (keep) or are re-placed (respawn).
     #[arg(long, value_name = "MODE")]
     between_evaluations: Option<BetweenEvaluations>,
+}
+
+impl RunOptions {
+    /// The configuration file (or the defaults) with the flags applied; not yet validated.
+    pub(crate) fn load(&self) -> Result<AdaptationConfig> {
+        let mut c = match &self.config {
+            Some(path) => {
+                let text = std::fs::read_to_string(path)
+                    .with_context(|| format!("reading {}", path.display()))?;
+                AdaptationConfig::from_toml(&text)
+                    .with_context(|| format!("in {}", path.display()))?
+            }
+            None => AdaptationConfig::default(),
+        };
+        if let Some(r) = self.robots {
+            c.world.robots = r;
+        }
+        if let Some(i) = self.iterations {
+            c.iterations = i;
+        }
+        if let Some(e) = self.evaluation_s {
+            c.evaluation_s = e;
+        }
+        if let Some(b) = self.between_evaluations {
+            c.between_evaluations = b;
+        }
+        Ok(c)
+    }
+}
+
+#[derive(Debug, Args)]
+struct AdaptArgs {
+    #[command(flatten)]
+    run: RunOptions,
+    /// Particle neighbourhood: lbest, ibest, gbest or ring:K.
+    #[arg(long, value_name = "NAME")]
+    neighbourhood: Option<Neighbourhood>,
+    /// Scenario: static (3 targets, P = 10) or non-static (§5).
+    #[arg(long, value_name = "NAME")]
+    scenario: Option<String>,
+    /// Master seed.
+    #[arg(long)]
+    seed: Option<u64>,
     /// Output directory [default: runs/adapt-<scenario>-<neighbourhood>-seed<seed>].
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
@@ -84,35 +119,15 @@ struct AdaptArgs {
 
 impl AdaptArgs {
     fn configuration(&self) -> Result<AdaptationConfig> {
-        let mut c = match &self.config {
-            Some(path) => {
-                let text = std::fs::read_to_string(path)
-                    .with_context(|| format!("reading {}", path.display()))?;
-                AdaptationConfig::from_toml(&text)
-                    .with_context(|| format!("in {}", path.display()))?
-            }
-            None => AdaptationConfig::default(),
-        };
+        let mut c = self.run.load()?;
         if let Some(n) = self.neighbourhood {
             c.neighbourhood = n;
         }
         if let Some(s) = &self.scenario {
             c.scenario = Scenario::named(s)?;
         }
-        if let Some(r) = self.robots {
-            c.world.robots = r;
-        }
-        if let Some(i) = self.iterations {
-            c.iterations = i;
-        }
-        if let Some(e) = self.evaluation_s {
-            c.evaluation_s = e;
-        }
         if let Some(s) = self.seed {
             c.seed = s;
-        }
-        if let Some(b) = self.between_evaluations {
-            c.between_evaluations = b;
         }
         c.validate()?;
         Ok(c)

@@ -11,7 +11,6 @@ use epuck_sim::Scenario;
 use indicatif::{ProgressBar, ProgressStyle};
 use pso_adapter::Neighbourhood;
 
-use crate::experiment::{AdaptationConfig, BetweenEvaluations};
 use crate::reproduce::aggregate::{Evaluations, aggregate};
 use crate::reproduce::grid::{GRID_JSON, GridSpec, Progress, Shard, run_grid};
 use crate::reproduce::load_all;
@@ -52,17 +51,8 @@ pub struct ReproduceArgs {
     /// Master seed: every run's seed is derived from it.
     #[arg(long, default_value_t = 2007)]
     seed: u64,
-    /// TOML file with the configuration of every run (see `swarm config`).
-    #[arg(long, value_name = "FILE")]
-    config: Option<PathBuf>,
-    #[arg(long)]
-    robots: Option<usize>,
-    #[arg(long)]
-    iterations: Option<usize>,
-    #[arg(long, value_name = "SECONDS")]
-    evaluation_s: Option<f64>,
-    #[arg(long, value_name = "MODE")]
-    between_evaluations: Option<BetweenEvaluations>,
+    #[command(flatten)]
+    run: super::RunOptions,
     /// Re-evaluations of every final personal best for the best-found selection (§4.2: 5).
     #[arg(long, default_value_t = 5)]
     reevaluations: usize,
@@ -91,27 +81,7 @@ pub struct ReproduceArgs {
 
 impl ReproduceArgs {
     fn spec(&self) -> Result<GridSpec> {
-        let mut base = match &self.config {
-            Some(path) => {
-                let text = std::fs::read_to_string(path)
-                    .with_context(|| format!("reading {}", path.display()))?;
-                AdaptationConfig::from_toml(&text)
-                    .with_context(|| format!("in {}", path.display()))?
-            }
-            None => AdaptationConfig::default(),
-        };
-        if let Some(r) = self.robots {
-            base.world.robots = r;
-        }
-        if let Some(i) = self.iterations {
-            base.iterations = i;
-        }
-        if let Some(e) = self.evaluation_s {
-            base.evaluation_s = e;
-        }
-        if let Some(b) = self.between_evaluations {
-            base.between_evaluations = b;
-        }
+        let base = self.run.load()?;
         let scenarios = self
             .scenarios
             .iter()
