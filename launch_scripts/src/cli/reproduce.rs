@@ -11,7 +11,7 @@ use epuck_sim::Scenario;
 use indicatif::{ProgressBar, ProgressStyle};
 use pso_adapter::Neighbourhood;
 
-use crate::reproduce::aggregate::{Evaluations, aggregate};
+use crate::reproduce::aggregate::{Evaluations, FINAL_WINDOW, aggregate};
 use crate::reproduce::grid::{GRID_JSON, GridSpec, Progress, Shard, run_grid};
 use crate::reproduce::load_all;
 use crate::reproduce::output::write_outputs;
@@ -20,7 +20,7 @@ use crate::reproduce::output::write_outputs;
 #[derive(Debug, Args)]
 pub struct AnalysisArgs {
     /// Iterations averaged for the final average group fitness (§4.2: 5).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = FINAL_WINDOW)]
     final_window: usize,
     /// Which evaluations of each iteration the curves show: both, new or pbest.
     #[arg(long, default_value = "both", value_parser = parse_evaluations)]
@@ -40,7 +40,7 @@ fn parse_evaluations(s: &str) -> Result<Evaluations, String> {
 #[derive(Debug, Args)]
 pub struct ReproduceArgs {
     /// Runs per cell (scenario × neighbourhood).
-    #[arg(long, default_value_t = 250)]
+    #[arg(long, default_value_t = GridSpec::default().runs)]
     runs: usize,
     /// Scenarios, comma-separated: static, non-static.
     #[arg(long, value_delimiter = ',', default_value = "static,non-static")]
@@ -49,15 +49,15 @@ pub struct ReproduceArgs {
     #[arg(long, value_delimiter = ',', default_value = "lbest,ibest,gbest")]
     neighbourhoods: Vec<Neighbourhood>,
     /// Master seed: every run's seed is derived from it.
-    #[arg(long, default_value_t = 2007)]
+    #[arg(long, default_value_t = GridSpec::default().master_seed)]
     seed: u64,
     #[command(flatten)]
     run: super::RunOptions,
     /// Re-evaluations of every final personal best for the best-found selection (§4.2: 5).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = GridSpec::default().best_found.reevaluations)]
     reevaluations: usize,
     /// Evaluations of the best-found solution on all robots, averaged.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = GridSpec::default().best_found.group_evaluations)]
     group_evaluations: usize,
     /// Output directory; rerunning the same command there continues an interrupted grid.
     #[arg(long, default_value = "runs/reproduce", value_name = "DIR")]

@@ -10,6 +10,9 @@ use super::significance::{Anova, TTest, one_way_anova, welch_t_test};
 use crate::experiment::IterationRow;
 use crate::experiment::stats::mean_and_sem;
 
+/// §4.2: "the average group fitness over the last five adaptation iterations".
+pub const FINAL_WINDOW: usize = 5;
+
 /// Which of an iteration's two evaluations a value comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
