@@ -12,12 +12,14 @@
 
 pub mod broad_phase;
 pub mod config;
+pub mod evaluation;
 #[cfg(feature = "ros")]
 pub mod node;
 pub mod scenario;
 pub mod world;
 
 pub use config::WorldConfig;
+pub use evaluation::BetweenEvaluations;
 pub use scenario::{Scenario, ScenarioPhase};
 pub use world::{RobotView, Target, World};
 

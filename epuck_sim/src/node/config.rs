@@ -15,17 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::{Scenario, SimError, WorldConfig};
 
-/// What happens to robots and targets at the start of every evaluation (the in-process
-/// run's `between_evaluations`; same names, same default).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum BetweenEvaluations {
-    /// Robots stay where the last evaluation left them; targets stay.
-    #[default]
-    Keep,
-    /// Robots are placed again at random and all targets are re-placed at random.
-    Respawn,
-}
+pub use crate::BetweenEvaluations;
 
 /// A scenario given by name (`"static"`, `"non-static"`) or in full (name and phases).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -122,13 +122,9 @@ impl Session {
             events.phase_changed = true;
         }
         let p = &self.scenario.phases[self.phase];
-        if self.between == BetweenEvaluations::Respawn {
-            self.world.place_robots()?;
-            self.world.set_targets(p.targets, p.power)?;
-            events.respawned = true;
-        } else if events.phase_changed {
-            self.world.set_targets(p.targets, p.power)?;
-        }
+        self.world
+            .begin_evaluation(p, events.phase_changed, self.between)?;
+        events.respawned = self.between == BetweenEvaluations::Respawn;
         self.found_at_evaluation_start = self.world.targets_found();
         Ok(events)
     }

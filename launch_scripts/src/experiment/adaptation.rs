@@ -11,7 +11,7 @@ use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 
-use super::config::{AdaptationConfig, BetweenEvaluations, ConfigError};
+use super::config::{AdaptationConfig, ConfigError};
 use super::stats::mean_and_sem;
 use crate::seeds::{Stream, derive};
 
@@ -116,6 +116,8 @@ pub struct Adaptation {
     commands: Vec<VelocityCommand>,
     iteration: usize,
     phase: usize,
+    /// The scenario phase changed since the last evaluation began.
+    phase_changed: bool,
 }
 
 impl Adaptation {
@@ -156,6 +158,7 @@ impl Adaptation {
             swarm,
             iteration: 0,
             phase,
+            phase_changed: false,
             config,
         })
     }
@@ -193,7 +196,7 @@ impl Adaptation {
 
     /// Run one evaluation of `evaluation_s` with robot `i` running `params[i]`.
     ///
-    /// Every controller is reset first; with [`BetweenEvaluations::Respawn`] robots and
+    /// Every controller is reset first; with [`epuck_sim::BetweenEvaluations::Respawn`] robots and
     /// targets are re-placed. Individual fitness samples the intensity each robot observes
     /// at each control step (1875 samples for 120 s at 64 ms).
     pub fn evaluate(&mut self, params: &[SearchParams]) -> Result<Evaluation, AdaptationError> {
@@ -223,11 +226,10 @@ impl Adaptation {
                 got: params.len(),
             });
         }
-        if self.config.between_evaluations == BetweenEvaluations::Respawn {
-            self.world.place_robots()?;
-            let phase = &self.config.scenario.phases[self.phase];
-            self.world.set_targets(phase.targets, phase.power)?;
-        }
+        let phase = &self.config.scenario.phases[self.phase];
+        let phase_changed = std::mem::take(&mut self.phase_changed);
+        self.world
+            .begin_evaluation(phase, phase_changed, self.config.between_evaluations)?;
         for ((ctrl, meter), p) in self
             .controllers
             .iter_mut()
@@ -320,9 +322,9 @@ impl Adaptation {
     pub fn run_iteration(&mut self) -> Result<IterationOutcome, AdaptationError> {
         let phase = self.config.scenario.phase_index_at(self.iteration);
         if phase != self.phase {
-            let p = &self.config.scenario.phases[phase];
-            self.world.set_targets(p.targets, p.power)?;
+            // The targets change as the next evaluation begins (`World::begin_evaluation`).
             self.phase = phase;
+            self.phase_changed = true;
         }
         let pbest_params = self.scale(&self.swarm.evaluation_personal_bests())?;
         let personal_best = self.evaluate(&pbest_params)?;

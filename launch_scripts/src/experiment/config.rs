@@ -5,52 +5,15 @@
 //! [`ParamRanges`]. This type only adds what belongs to the experiment itself (how long,
 //! how many iterations, what happens between evaluations) and checks that the parts agree.
 
-use std::fmt;
-use std::str::FromStr;
-
 use epuck_search::{ControllerConfig, PARAM_COUNT, ParamRanges};
 use epuck_sim::{Scenario, WorldConfig};
 use pso_adapter::{Neighbourhood, PsoParams};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-/// What happens to robots and targets between two evaluations.
-///
-/// The paper (§4.1) does not say. We choose [`Keep`](Self::Keep) by default: robots
-/// evaluate one after another "in the same arena", as they would on real hardware where
-/// nobody repositions fifty e-pucks every two minutes, and targets keep their places
-/// (found ones have already been moved by the world). Each controller is reset at the
-/// start of every evaluation so it never compares an intensity with one measured under
-/// other parameters.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum BetweenEvaluations {
-    /// Robots stay where the last evaluation left them; targets stay.
-    #[default]
-    Keep,
-    /// Robots are placed again at random and all targets are re-placed at random.
-    Respawn,
-}
-
-impl fmt::Display for BetweenEvaluations {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Self::Keep => "keep",
-            Self::Respawn => "respawn",
-        })
-    }
-}
-
-impl FromStr for BetweenEvaluations {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "keep" => Ok(Self::Keep),
-            "respawn" => Ok(Self::Respawn),
-            _ => Err(format!("expected `keep` or `respawn`, got `{s}`")),
-        }
-    }
-}
+/// Between evaluations each controller is also reset, so it never compares an intensity
+/// with one measured under other parameters (see [`crate::experiment::Adaptation::evaluate`]).
+pub use epuck_sim::BetweenEvaluations;
 
 /// A complete, serialisable description of one adaptation run (also written into every
 /// run's `summary.json`, so a run can be repeated from its own output).
