@@ -11,6 +11,7 @@ find_package(std_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ParticleState.msg"
   "msg/NeighbourReading.msg"
+  "msg/Observation.msg"
   "msg/RelativeLocalisation.msg"
   "msg/SearchParameters.msg"
   "msg/SwarmStatus.msg"

@@ -44,6 +44,8 @@
 
 mod config;
 mod controller;
+#[cfg(feature = "ros")]
+pub mod node;
 mod params;
 
 pub use config::{ConfigError, ControllerConfig};

@@ -12,3 +12,12 @@ float64[] personal_best
 float64 personal_best_fitness
 # Number of evaluations averaged into personal_best_fitness (noise-resistant PSO, §4.1); 0 = not evaluated yet.
 uint32 personal_best_evaluations
+# What this iteration measured, for monitoring (the PSO update uses only the fields above).
+# Individual fitness of this iteration's re-evaluation of the personal best (before it was averaged in).
+float64 personal_best_evaluation_fitness
+# Individual fitness of this iteration's new position.
+float64 position_fitness
+# The new position as run in this iteration (normalised, clamped to [0, 1]; same order as personal_best).
+float64[] evaluated_position
+# Intensity samples the fitness meter rejected as non-finite in this iteration's two evaluations.
+uint64 rejected_samples

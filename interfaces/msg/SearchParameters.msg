@@ -1,6 +1,16 @@
 # The four free parameters of the bio-inspired search algorithm (paper §3), in physical
-# units after the PSO's linear scaling (§4.1). Mirrors epuck_search::SearchParams.
+# units after the PSO's linear scaling (§4.1), as a PSO adapter node assigns them to its
+# robot's search node for one evaluation. Mirrors epuck_search::SearchParams plus when they
+# apply.
 
+# Sim time from which these parameters apply: the search node resets its controller and uses them from the first observation stamped at or after this time (the first sample of the evaluation).
+builtin_interfaces/Time valid_from
+# How long they apply, in seconds of sim time (one evaluation, §4.1: 120 s); 0 = until replaced. When they have run out, a search node driven by an adapter holds its answer to the next observation until new parameters arrive (at most its parameter_wait_s).
+float64 duration_s
+# PSO iteration (0-based) these parameters are run for.
+uint64 iteration
+# Evaluation within the iteration: 0 = re-evaluating the personal best, 1 = evaluating the new position (noise-resistant PSO, §4.1).
+uint32 evaluation
 # STEP_SIZE: distance driven forward between two intensity measurements, in metres (PSO range [0.1, 1.0], §4.1).
 float64 step_size_m
 # RL_RANGE: robots at a distance <= this are perceived when choosing a bearing, in metres (PSO range [0.0, 3.9], §4.1).

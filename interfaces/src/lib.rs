@@ -7,6 +7,14 @@
 //!   `epuck_interfaces`, built with colcon by `tools/ros-venv`) and the standard ones the
 //!   nodes use (`geometry_msgs/Twist`, `nav_msgs/Odometry`, `sensor_msgs/Range`, ...), with
 //!   conversions to and from [`robot`]'s types.
+//! - `dds` (feature `ros`): QoS, endpoint creation and warnings shared by the node shells.
+//! - [`naming`]: robot namespaces and `ROS_DOMAIN_ID`, the same for every node.
+//! - [`seeds`]: how every random stream of a run is derived from its master seed, so the
+//!   in-process run and the ROS 2 nodes (each deriving its own streams) draw the same numbers.
 
+#[cfg(feature = "ros")]
+pub mod dds;
 pub mod msg;
+pub mod naming;
 pub mod robot;
+pub mod seeds;

@@ -189,6 +189,13 @@ impl NeighbourSensor for [NeighbourReading] {
     }
 }
 
+/// An owned list too (a `&Vec` is a `&dyn NeighbourSensor`, a `&[_]` cannot be).
+impl NeighbourSensor for Vec<NeighbourReading> {
+    fn for_each_within(&self, max_range_m: f64, visit: &mut dyn FnMut(NeighbourReading)) {
+        self[..].for_each_within(max_range_m, visit);
+    }
+}
+
 /// Everything a controller sees at one control step.
 #[derive(Clone, Copy)]
 pub struct Observation<'a> {

@@ -9,7 +9,8 @@ use std::path::{Path, PathBuf};
 
 use epuck_interfaces::msg::builtin_interfaces::Time;
 use epuck_interfaces::msg::epuck::{
-    NeighbourReading, ParticleState, RelativeLocalisation, SearchParameters, SwarmStatus,
+    NeighbourReading, Observation, ParticleState, RelativeLocalisation, SearchParameters,
+    SwarmStatus,
 };
 use epuck_interfaces::msg::layout::{self, Field};
 use epuck_interfaces::msg::std_msgs::Header;
@@ -187,9 +188,15 @@ fn samples() -> Vec<(&'static str, Vec<Field>)> {
     vec![
         entry(ParticleState {
             personal_best: vec![0.1, 0.2, 0.3, 0.4],
+            evaluated_position: vec![0.5; 4],
             ..Default::default()
         }),
         entry(reading),
+        entry(Observation {
+            header: Header::new(Time::new(1, 2), "epuck_0/base_link"),
+            neighbours: vec![reading],
+            ..Default::default()
+        }),
         entry(RelativeLocalisation {
             header: Header::new(Time::new(1, 2), "epuck_0/base_link"),
             neighbours: vec![reading],
@@ -351,10 +358,12 @@ float32 uncommented
 
     // Against the real SearchParameters: reorder, rename, retype, drop a field.
     let rust = rust_fields(&layout::fields(&SearchParameters::default()).unwrap());
-    let good =
-        "float64 step_size_m\nfloat64 rl_range_m\nfloat64 cw_limit_rad\nfloat64 ccw_limit_rad\n";
+    let head = "builtin_interfaces/Time valid_from\nfloat64 duration_s\nuint64 iteration\nuint32 evaluation\n";
+    let good = format!(
+        "{head}float64 step_size_m\nfloat64 rl_range_m\nfloat64 cw_limit_rad\nfloat64 ccw_limit_rad\n"
+    );
     assert_eq!(
-        compare(&fields_of(&parse_msg(good, PACKAGE).unwrap()), &rust),
+        compare(&fields_of(&parse_msg(&good, PACKAGE).unwrap()), &rust),
         Ok(())
     );
     for bad in [
@@ -363,8 +372,9 @@ float32 uncommented
         "float32 step_size_m\nfloat64 rl_range_m\nfloat64 cw_limit_rad\nfloat64 ccw_limit_rad\n",
         "float64 step_size_m\nfloat64 rl_range_m\nfloat64 cw_limit_rad\n",
     ] {
+        let bad = format!("{head}{bad}");
         assert!(
-            compare(&fields_of(&parse_msg(bad, PACKAGE).unwrap()), &rust).is_err(),
+            compare(&fields_of(&parse_msg(&bad, PACKAGE).unwrap()), &rust).is_err(),
             "not caught: {bad}"
         );
     }

@@ -2,7 +2,7 @@
 //! show progress, write files.
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
@@ -17,6 +17,8 @@ use crate::experiment::{
     Adaptation, AdaptationConfig, BestParticle, BetweenEvaluations, IterationRow, RunRecorder,
     Summary,
 };
+use crate::launch::plan::Stepping;
+use crate::launch::{LaunchOptions, Processes};
 
 /// Adaptive multi-robot search with distributed PSO (Pugh & Martinoli): simulator,
 /// controller and PSO in one process.
@@ -42,6 +44,39 @@ enum Command {
     /// Merge the stored runs of a (sharded) reproduction and write tables, figures and
     /// REPORT.md.
     Aggregate(reproduce::AggregateArgs),
+    /// Run one adaptation as a ROS 2 system over DDS: the simulator node, a search node and
+    /// a PSO adapter node per robot (lockstep), writing the same iterations.csv as `adapt`
+    /// plus launch.json (real-time factor, connection time, node counters).
+    Launch(LaunchArgs),
+    /// One robot's search and adapter nodes in a process of their own (started by
+    /// `launch --processes per-robot`; runs until SIGINT or SIGTERM).
+    #[command(hide = true)]
+    Robot(RobotArgs),
+}
+
+#[derive(Debug, Args)]
+struct LaunchArgs {
+    #[command(flatten)]
+    common: AdaptArgs,
+    /// Where the robots' nodes run: all in this process sharing one DDS participant, or a
+    /// process (participant) per robot.
+    #[arg(long, value_enum, default_value_t = Processes::One)]
+    processes: Processes,
+    /// Lockstep: wall milliseconds the simulator waits for a step's commands.
+    #[arg(long, default_value_t = 200)]
+    lockstep_timeout_ms: u64,
+    /// Longest wait, in wall seconds, for every robot to connect before the first step.
+    #[arg(long, default_value_t = 60.0)]
+    start_timeout_s: f64,
+}
+
+#[derive(Debug, Args)]
+struct RobotArgs {
+    /// The run's configuration (the launch writes it as config.toml).
+    #[arg(long, value_name = "FILE")]
+    config: PathBuf,
+    #[arg(long)]
+    robot_id: usize,
 }
 
 /// The options every run of an adaptation shares (`adapt` and `reproduce`): flags override
@@ -146,7 +181,71 @@ pub fn main() -> Result<()> {
         Command::Bench(args) => bench::run(&args),
         Command::Reproduce(args) => reproduce::reproduce(&args),
         Command::Aggregate(args) => reproduce::aggregate_cmd(&args),
+        Command::Launch(args) => launch(&args),
+        Command::Robot(args) => {
+            let text = std::fs::read_to_string(&args.config)
+                .with_context(|| format!("reading {}", args.config.display()))?;
+            let config = AdaptationConfig::from_toml(&text)
+                .with_context(|| format!("in {}", args.config.display()))?;
+            crate::launch::run_robot(&config, args.robot_id)
+        }
     }
+}
+
+fn launch(args: &LaunchArgs) -> Result<()> {
+    let config = args.common.configuration()?;
+    let out = args.common.out.clone().unwrap_or_else(|| {
+        Path::new("runs").join(format!(
+            "launch-{}-{}-seed{}",
+            config.scenario.name, config.neighbourhood, config.seed
+        ))
+    });
+    let seconds = |name: &str, v: f64| {
+        Duration::try_from_secs_f64(v)
+            .ok()
+            .filter(|d| *d <= Duration::from_secs(3600))
+            .with_context(|| format!("{name} must be from 0 to 3600 s, got {v}"))
+    };
+    if !(1..=3_600_000).contains(&args.lockstep_timeout_ms) {
+        anyhow::bail!("--lockstep-timeout-ms must be from 1 to 3600000");
+    }
+    let options = LaunchOptions {
+        out: out.clone(),
+        force: args.common.force,
+        quiet: args.common.quiet,
+        processes: args.processes,
+        stepping: Stepping {
+            lockstep_timeout: Duration::from_millis(args.lockstep_timeout_ms),
+            start_timeout: seconds("--start-timeout-s", args.start_timeout_s)?,
+        },
+    };
+    let r = crate::launch::run(&config, &options)?;
+    println!(
+        "{} of {} iterations of {} robots over DDS ({} nodes, {:?}) in {:.1} s wall; all \
+         connected after {}; {:.1}x real time while stepping; results in {}",
+        r.completed_iterations,
+        config.iterations,
+        r.robots,
+        r.nodes,
+        r.processes,
+        r.wall_s,
+        r.all_connected_after_s
+            .map_or("never".to_string(), |s| format!("{s:.2} s")),
+        r.real_time_factor,
+        out.display()
+    );
+    if r.interrupted {
+        std::process::exit(130);
+    }
+    if r.completed_iterations < config.iterations as u64 {
+        anyhow::bail!(
+            "only {} of {} iterations completed; see {}",
+            r.completed_iterations,
+            config.iterations,
+            out.join("launch.json").display()
+        );
+    }
+    Ok(())
 }
 
 fn adapt(args: &AdaptArgs) -> Result<()> {

@@ -48,6 +48,8 @@
 mod error;
 mod fitness;
 mod neighbourhood;
+#[cfg(feature = "ros")]
+pub mod node;
 mod params;
 mod particle;
 mod robot;

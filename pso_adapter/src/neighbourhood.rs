@@ -31,6 +31,14 @@ pub enum Neighbourhood {
     Global,
 }
 
+impl Default for Neighbourhood {
+    /// *ibest*: the paper compares three neighbourhoods and names no default; ibest is
+    /// ours (`swarm adapt`, the nodes) because it ends highest in the static scenario (§4.2).
+    fn default() -> Self {
+        Self::IBEST
+    }
+}
+
 impl Neighbourhood {
     /// *lbest* of §4.1: ring with one neighbour on each side.
     pub const LBEST: Self = Self::Ring { per_side: 1 };

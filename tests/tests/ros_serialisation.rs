@@ -29,7 +29,8 @@ use serde_json::{Value, json};
 
 use epuck_interfaces::msg::builtin_interfaces::{Duration, Time};
 use epuck_interfaces::msg::epuck::{
-    NeighbourReading, ParticleState, RelativeLocalisation, SearchParameters, SwarmStatus,
+    NeighbourReading, Observation, ParticleState, RelativeLocalisation, SearchParameters,
+    SwarmStatus,
 };
 use epuck_interfaces::msg::geometry_msgs::{
     Point, Pose, PoseWithCovariance, Quaternion, Twist, TwistWithCovariance, Vector3,
@@ -555,10 +556,26 @@ fn cases() -> Vec<Case> {
                 personal_best: vec![0.12, -0.3, 1.7, 0.5],
                 personal_best_fitness: 0.4375,
                 personal_best_evaluations: 3,
+                personal_best_evaluation_fitness: 0.40625,
+                position_fitness: 0.21875,
+                evaluated_position: vec![0.12, 0.0, 1.0, 0.5],
+                rejected_samples: 2,
             },
             &[],
         ),
         case(reading, &[]),
+        case(
+            Observation {
+                header: header(7, 64_000_000, "epuck_41/base_link"),
+                x_m: 1.25,
+                y_m: -0.5,
+                heading_rad: -2.75,
+                intensity: 137.5,
+                proximity: [4095.0, 67.1875, 0.0, 12.5, 300.25, 1.0, 2.0, 3.0],
+                neighbours: vec![reading],
+            },
+            &[],
+        ),
         case(
             RelativeLocalisation {
                 header: header(10, 11, "epuck_41/base_link"),
@@ -576,6 +593,10 @@ fn cases() -> Vec<Case> {
         ),
         case(
             SearchParameters {
+                valid_from: Time::new(240, 0),
+                duration_s: 120.0,
+                iteration: 1,
+                evaluation: 0,
                 step_size_m: 0.55,
                 rl_range_m: 1.95,
                 cw_limit_rad: 1.2,

@@ -170,6 +170,10 @@ pub struct Args {
     /// Print the run summary as one JSON line on stdout at exit.
     #[arg(long)]
     pub summary_json: bool,
+    /// Write every per-robot topic each step even when discovery shows no reader for it
+    /// (by default a topic is written only while it has one: 50 robots have 600 topics).
+    #[arg(long)]
+    pub publish_unread: bool,
 }
 
 /// Everything the node needs, checked.
@@ -195,6 +199,12 @@ pub struct Settings {
     pub steps: Option<u64>,
     pub progress_every: Option<Duration>,
     pub summary_json: bool,
+    /// Write per-robot topics that have no reader (`--publish-unread`).
+    pub publish_unread: bool,
+    /// Per-robot topics (base names, e.g. `observation`, `intensity`) that must have a
+    /// reader for the robot to count as connected (`--wait-for-robots`). Empty: `odom` or
+    /// `observation`.
+    pub start_readers: Vec<String>,
     pub domain_id: u16,
     /// Keys of the configuration file that the simulator ignored.
     pub ignored_keys: Vec<String>,
@@ -223,47 +233,14 @@ pub fn steps_per_evaluation(evaluation_s: f64, control_step_s: f64) -> Result<u6
     Ok(steps as u64)
 }
 
-/// `ROS_DOMAIN_ID` as ROS 2 reads it: unset or empty means 0. rustdds computes ports as
-/// 7400 + 250·id, so ids above 232 cannot be used.
+/// `ROS_DOMAIN_ID` as ROS 2 reads it ([`epuck_interfaces::naming::domain_id_from`]).
 pub fn domain_id_from(value: Option<&str>) -> Result<u16, ConfigError> {
-    let Some(v) = value.map(str::trim).filter(|v| !v.is_empty()) else {
-        return Ok(0);
-    };
-    match v.parse::<u16>() {
-        Ok(id) if id <= 232 => Ok(id),
-        _ => Err(ConfigError::Invalid(format!(
-            "ROS_DOMAIN_ID must be an integer in 0..=232, got {v:?}"
-        ))),
-    }
+    epuck_interfaces::naming::domain_id_from(value).map_err(ConfigError::Invalid)
 }
 
-/// The namespace prefix with exactly one leading `/`, checked against ROS 2 name rules
-/// (letters, digits, `_`, `/` between tokens, no `__`, no token starting with a digit).
+/// The namespace prefix with one leading `/` ([`epuck_interfaces::naming::normalise_prefix`]).
 pub fn normalise_prefix(prefix: &str) -> Result<String, ConfigError> {
-    let body = prefix.strip_prefix('/').unwrap_or(prefix);
-    let bad = || {
-        ConfigError::Invalid(format!(
-            "namespace prefix {prefix:?} is not a valid ROS 2 name (tokens of letters, digits and \
-             single underscores, separated by '/', not starting with a digit)"
-        ))
-    };
-    if body.is_empty() {
-        return Err(bad());
-    }
-    for token in body.split('/') {
-        let ok = !token.is_empty()
-            && token.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
-            && token.starts_with(|c: char| c.is_ascii_alphabetic() || c == '_')
-            && !token.contains("__");
-        if !ok {
-            return Err(bad());
-        }
-    }
-    // `<prefix>_<i>` must not produce `__`.
-    if body.ends_with('_') {
-        return Err(bad());
-    }
-    Ok(format!("/{body}"))
+    epuck_interfaces::naming::normalise_prefix(prefix).map_err(ConfigError::Invalid)
 }
 
 impl Settings {
@@ -347,6 +324,8 @@ impl Settings {
             steps: args.steps,
             progress_every: (!progress.is_zero()).then_some(progress),
             summary_json: args.summary_json,
+            publish_unread: args.publish_unread,
+            start_readers: Vec::new(),
             domain_id: domain_id_from(ros_domain_id)?,
             ignored_keys: file.ignored.keys().cloned().collect(),
             world,
@@ -356,7 +335,7 @@ impl Settings {
 
     /// Namespace of robot `i`, e.g. `/epuck_7`.
     pub fn namespace(&self, i: usize) -> String {
-        format!("{}_{i}", self.namespace_prefix)
+        epuck_interfaces::naming::robot_namespace(&self.namespace_prefix, i)
     }
 }
 

@@ -10,7 +10,9 @@
 use std::fmt;
 
 use epuck_interfaces::msg::builtin_interfaces::{Duration as RosDuration, Time};
-use epuck_interfaces::msg::epuck::{NeighbourReading, RelativeLocalisation, SwarmStatus};
+use epuck_interfaces::msg::epuck::{
+    NeighbourReading, Observation, RelativeLocalisation, SwarmStatus,
+};
 use epuck_interfaces::msg::geometry_msgs::{Point, Pose, Quaternion, Twist, Vector3};
 use epuck_interfaces::msg::nav_msgs::Odometry;
 use epuck_interfaces::msg::rosgraph_msgs::Clock;
@@ -188,6 +190,23 @@ pub fn proximity_ranges(
 /// range (`range_and_bearing.range_m`), in index order, with its id, centre distance,
 /// bearing relative to `i`'s heading and its latest perceived intensity: the same readings
 /// as `World::for_each_neighbour` (a unit test checks it), plus the ids.
+/// `observation` of robot `i`: the controller's whole input in one message, with exactly
+/// the values of `odom` (pose), `intensity`, the raw IR values behind `ps0`..`ps7`, and
+/// `relative_localisation` (same readings, same order).
+pub fn observation(world: &World, i: usize, frames: &RobotFrames) -> Observation {
+    let pose = world.pose(i);
+    let RelativeLocalisation { header, neighbours } = relative_localisation(world, i, frames);
+    Observation {
+        header,
+        x_m: pose.x_m,
+        y_m: pose.y_m,
+        heading_rad: pose.heading_rad,
+        intensity: world.intensity(i),
+        proximity: world.robot(i).observe().proximity,
+        neighbours,
+    }
+}
+
 pub fn relative_localisation(
     world: &World,
     i: usize,

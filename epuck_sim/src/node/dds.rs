@@ -10,15 +10,14 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use futures::stream::{SelectAll, Stream, StreamExt};
-use ros2_client::qos::{Durability, History, Liveliness, Reliability, WhenFull};
 use ros2_client::{
-    Context, ContextOptions, MessageInfo, MessageTypeName, Name, Node, NodeName, NodeOptions,
-    Publisher, QosProfile, ROSTime, ReadResult, Subscription,
+    Context, ContextOptions, MessageInfo, Name, Node, NodeName, NodeOptions, Publisher, QosProfile,
+    ROSTime, ReadResult, Subscription,
 };
 use serde::Serialize;
 
 use epuck_interfaces::msg::RosMessageType;
-use epuck_interfaces::msg::epuck::{RelativeLocalisation, SwarmStatus};
+use epuck_interfaces::msg::epuck::{Observation, RelativeLocalisation, SwarmStatus};
 use epuck_interfaces::msg::geometry_msgs::Twist;
 use epuck_interfaces::msg::nav_msgs::Odometry;
 use epuck_interfaces::msg::rosgraph_msgs::Clock;
@@ -36,29 +35,14 @@ use super::session::Session;
 /// (`qos_profile_sensor_data`, rclcpp `ClockQoS`) readers. A full send window fails the
 /// write at once (counted, logged) instead of stalling the simulation.
 pub fn writer_qos() -> QosProfile {
-    QosProfile {
-        reliability: Reliability::Reliable {
-            when_full: WhenFull::Fail,
-        },
-        durability: Durability::Volatile,
-        history: History::KeepLast { depth: 10 },
-        deadline: None,
-        lifespan: None,
-        liveliness: Liveliness::Automatic,
-        liveliness_lease: None,
-    }
+    epuck_interfaces::dds::reliable(10)
 }
 
 /// QoS of the `cmd_vel` subscriptions: reliable, volatile, keep last 10, as rclpy's and
 /// the e-puck driver's defaults. Reliable publishers (the ROS default) match; best-effort
 /// publishers do not.
 pub fn reader_qos() -> QosProfile {
-    QosProfile {
-        reliability: Reliability::Reliable {
-            when_full: WhenFull::DEFAULT,
-        },
-        ..writer_qos()
-    }
+    epuck_interfaces::dds::reliable_reader(10)
 }
 
 /// Wall period of `/swarm/markers`.
@@ -171,20 +155,84 @@ struct RobotIo {
     intensity: Publisher<Illuminance>,
     ps: Vec<Publisher<Range>>,
     relative_localisation: Publisher<RelativeLocalisation>,
+    observation: Publisher<Observation>,
     cmd_vel: Subscription<Twist>,
 }
 
-/// Which robots have a controller on the other end. From the participant's discovery
-/// database (a complete snapshot; rustdds's matched-endpoint *events*, which ros2-client's
+/// The per-robot topics the node writes, in [`Links::readers`] order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum OutTopic {
+    Odom,
+    Intensity,
+    Ps(usize),
+    RelativeLocalisation,
+    Observation,
+}
+
+const OUT_TOPICS: usize = 4 + PROXIMITY_SENSORS;
+
+impl OutTopic {
+    fn index(self) -> usize {
+        match self {
+            Self::Odom => 0,
+            Self::Intensity => 1,
+            Self::Ps(k) => 2 + k,
+            Self::RelativeLocalisation => 2 + PROXIMITY_SENSORS,
+            Self::Observation => 3 + PROXIMITY_SENSORS,
+        }
+    }
+
+    fn all() -> impl Iterator<Item = Self> {
+        [Self::Odom, Self::Intensity]
+            .into_iter()
+            .chain((0..PROXIMITY_SENSORS).map(Self::Ps))
+            .chain([Self::RelativeLocalisation, Self::Observation])
+    }
+
+    fn base_name(self) -> String {
+        match self {
+            Self::Odom => "odom".into(),
+            Self::Intensity => "intensity".into(),
+            Self::Ps(k) => format!("ps{k}"),
+            Self::RelativeLocalisation => "relative_localisation".into(),
+            Self::Observation => "observation".into(),
+        }
+    }
+}
+
+impl RobotIo {
+    fn subscription_count(&self, node: &Node, topic: OutTopic) -> usize {
+        match topic {
+            OutTopic::Odom => self.odom.get_subscription_count(node),
+            OutTopic::Intensity => self.intensity.get_subscription_count(node),
+            OutTopic::Ps(k) => self.ps[k].get_subscription_count(node),
+            OutTopic::RelativeLocalisation => {
+                self.relative_localisation.get_subscription_count(node)
+            }
+            OutTopic::Observation => self.observation.get_subscription_count(node),
+        }
+    }
+}
+
+/// Which robots have a controller on the other end, and which per-robot topics have
+/// readers (a topic nobody reads is not written: 50 robots have 600 of them, and writing
+/// costs the loop even without readers). From the participant's discovery database (a
+/// complete snapshot; rustdds's matched-endpoint *events*, which ros2-client's
 /// `get_publisher_count` is built on, are dropped in bursts: with 600 remote readers only
 /// about half the robots showed up as matched), or'ed with ros2-client's matching (which
-/// also knows endpoints of this participant).
+/// also knows endpoints of this participant). A reader that appears is written to from the
+/// next refresh on, at most [`LINKS_PERIOD`] later.
 struct Links {
-    /// DDS topic name → (robot, is it the `cmd_vel` topic).
-    topics: HashMap<String, (usize, bool)>,
+    /// DDS topic name → (robot, `None` for `cmd_vel`, or the topic written).
+    topics: HashMap<String, (usize, Option<OutTopic>)>,
     twist_type: String,
     cmd_writer: Vec<bool>,
-    odom_reader: Vec<bool>,
+    readers: Vec<[bool; OUT_TOPICS]>,
+    /// Write every topic whether or not it has readers (`--publish-unread`).
+    publish_unread: bool,
+    /// Topics that must have readers for a robot to be connected (empty: odom or
+    /// observation).
+    start_readers: Vec<OutTopic>,
     refreshed: Option<Instant>,
 }
 
@@ -194,17 +242,23 @@ const LINKS_PERIOD: Duration = Duration::from_millis(100);
 impl Links {
     fn new(settings: &Settings) -> Self {
         let n = settings.world.robots;
-        let mut topics = HashMap::with_capacity(2 * n);
+        let mut topics = HashMap::with_capacity((1 + OUT_TOPICS) * n);
         for i in 0..n {
             let ns = settings.namespace(i);
-            topics.insert(format!("rt{ns}/cmd_vel"), (i, true));
-            topics.insert(format!("rt{ns}/odom"), (i, false));
+            topics.insert(format!("rt{ns}/cmd_vel"), (i, None));
+            for t in OutTopic::all() {
+                topics.insert(format!("rt{ns}/{}", t.base_name()), (i, Some(t)));
+            }
         }
         Self {
             topics,
-            twist_type: type_name::<Twist>().dds_msg_type(),
+            twist_type: epuck_interfaces::dds::type_name::<Twist>().dds_msg_type(),
             cmd_writer: vec![false; n],
-            odom_reader: vec![false; n],
+            readers: vec![[false; OUT_TOPICS]; n],
+            publish_unread: settings.publish_unread,
+            start_readers: OutTopic::all()
+                .filter(|t| settings.start_readers.contains(&t.base_name()))
+                .collect(),
             refreshed: None,
         }
     }
@@ -214,13 +268,15 @@ impl Links {
         let dp = context.domain_participant();
         for (i, r) in robots.iter().enumerate() {
             self.cmd_writer[i] = r.cmd_vel.get_publisher_count(node) > 0;
-            self.odom_reader[i] = r.odom.get_subscription_count(node) > 0;
+            for t in OutTopic::all() {
+                self.readers[i][t.index()] = r.subscription_count(node, t) > 0;
+            }
         }
         for w in dp.discovered_writers() {
             let t = &w.publication_topic_data;
             // Only writers our reliable reader can match: reliable, of type Twist.
             let reliable = matches!(t.reliability, Some(DdsReliability::Reliable { .. }));
-            if let Some(&(i, true)) = self.topics.get(&t.topic_name)
+            if let Some(&(i, None)) = self.topics.get(&t.topic_name)
                 && reliable
                 && t.type_name == self.twist_type
             {
@@ -228,8 +284,8 @@ impl Links {
             }
         }
         for r in dp.discovered_readers() {
-            if let Some(&(i, false)) = self.topics.get(r.subscription_topic_data.topic_name()) {
-                self.odom_reader[i] = true;
+            if let Some(&(i, Some(t))) = self.topics.get(r.subscription_topic_data.topic_name()) {
+                self.readers[i][t.index()] = true;
             }
         }
         self.refreshed = Some(Instant::now());
@@ -241,17 +297,26 @@ impl Links {
         }
     }
 
+    /// Whether robot `i`'s `topic` is to be written this step.
+    fn wanted(&self, i: usize, topic: OutTopic) -> bool {
+        self.publish_unread || self.readers[i][topic.index()]
+    }
+
     /// A controller is attached: `cmd_vel` has a writer, or it has sent a command, and
-    /// `odom` has a reader.
+    /// every topic of `start_readers` (default: `odom` or `observation`) has a reader.
     fn connected(&self, board: &CommandBoard) -> usize {
         (0..self.cmd_writer.len())
-            .filter(|&i| (self.cmd_writer[i] || board.heard(i)) && self.odom_reader[i])
+            .filter(|&i| {
+                let r = &self.readers[i];
+                let read = if self.start_readers.is_empty() {
+                    r[OutTopic::Odom.index()] || r[OutTopic::Observation.index()]
+                } else {
+                    self.start_readers.iter().all(|t| r[t.index()])
+                };
+                (self.cmd_writer[i] || board.heard(i)) && read
+            })
             .count()
     }
-}
-
-fn type_name<M: RosMessageType>() -> MessageTypeName {
-    MessageTypeName::new(M::PACKAGE, M::NAME)
 }
 
 fn publisher<M: RosMessageType + Serialize>(
@@ -259,12 +324,8 @@ fn publisher<M: RosMessageType + Serialize>(
     namespace: &str,
     base: &str,
 ) -> Result<Publisher<M>, NodeError> {
-    let name = Name::new(namespace, base).map_err(dds("topic name"))?;
-    let topic = node
-        .create_topic(&name, type_name::<M>(), &writer_qos())
-        .map_err(dds("create topic"))?;
-    node.create_publisher(&topic, Some(writer_qos()))
-        .map_err(dds("create publisher"))
+    epuck_interfaces::dds::publisher(node, namespace, base, &writer_qos())
+        .map_err(|e| NodeError::Dds(e.to_string()))
 }
 
 type CommandStream<'a> =
@@ -349,7 +410,7 @@ async fn run_async(
         let cmd_topic = node
             .create_topic(
                 &Name::new(&ns, "cmd_vel").map_err(dds("topic name"))?,
-                type_name::<Twist>(),
+                epuck_interfaces::dds::type_name::<Twist>(),
                 &reader_qos(),
             )
             .map_err(dds("create topic"))?;
@@ -361,6 +422,7 @@ async fn run_async(
                 .map(|k| publisher(&mut node, &ns, &format!("ps{k}")))
                 .collect::<Result<_, _>>()?,
             relative_localisation: publisher(&mut node, &ns, "relative_localisation")?,
+            observation: publisher(&mut node, &ns, "observation")?,
             cmd_vel: node
                 .create_subscription(&cmd_topic, Some(reader_qos()))
                 .map_err(dds("create subscription"))?,
@@ -372,7 +434,7 @@ async fn run_async(
         settings.namespace_prefix,
         context.domain_id(),
         settings.mode,
-        3 + n * (4 + PROXIMITY_SENSORS),
+        3 + n * (1 + OUT_TOPICS),
         setup_s
     );
 
@@ -446,9 +508,11 @@ async fn run_async(
         // 1. Publish the observations of the current step.
         let t_publish = Instant::now();
         let published_at = now_ros();
+        links.refresh_if_due(&context, &node, &robots);
         publish_step(
             &session,
             &robots,
+            &links,
             inverse.as_ref(),
             &clock_pub,
             &status_pub,
@@ -671,6 +735,7 @@ fn handle(
 fn publish_step(
     session: &Session,
     robots: &[RobotIo],
+    links: &Links,
     inverse: Option<&IrInverse>,
     clock_pub: &Publisher<Clock>,
     status_pub: &Publisher<SwarmStatus>,
@@ -687,26 +752,41 @@ fn publish_step(
         failed("/clock", &e, summary);
     }
     for (i, r) in robots.iter().enumerate() {
-        if let Err(e) = r.odom.publish(convert::odometry(world, i, &r.frames)) {
+        if links.wanted(i, OutTopic::Odom)
+            && let Err(e) = r.odom.publish(convert::odometry(world, i, &r.frames))
+        {
             failed("odom", &e, summary);
         }
-        if let Err(e) = r
-            .intensity
-            .publish(convert::illuminance(world, i, &r.frames))
+        if links.wanted(i, OutTopic::Intensity)
+            && let Err(e) = r
+                .intensity
+                .publish(convert::illuminance(world, i, &r.frames))
         {
             failed("intensity", &e, summary);
         }
-        let ranges = convert::proximity_ranges(world, i, inverse, &r.frames);
-        for (p, m) in r.ps.iter().zip(ranges) {
-            if let Err(e) = p.publish(m) {
-                failed("ps", &e, summary);
+        if (0..PROXIMITY_SENSORS).any(|k| links.wanted(i, OutTopic::Ps(k))) {
+            let ranges = convert::proximity_ranges(world, i, inverse, &r.frames);
+            for (k, (p, m)) in r.ps.iter().zip(ranges).enumerate() {
+                if links.wanted(i, OutTopic::Ps(k))
+                    && let Err(e) = p.publish(m)
+                {
+                    failed("ps", &e, summary);
+                }
             }
         }
-        if let Err(e) = r
-            .relative_localisation
-            .publish(convert::relative_localisation(world, i, &r.frames))
+        if links.wanted(i, OutTopic::RelativeLocalisation)
+            && let Err(e) = r
+                .relative_localisation
+                .publish(convert::relative_localisation(world, i, &r.frames))
         {
             failed("relative_localisation", &e, summary);
+        }
+        if links.wanted(i, OutTopic::Observation)
+            && let Err(e) = r
+                .observation
+                .publish(convert::observation(world, i, &r.frames))
+        {
+            failed("observation", &e, summary);
         }
     }
     if let Err(e) = status_pub.publish(convert::swarm_status(session, rtf)) {

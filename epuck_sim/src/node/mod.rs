@@ -21,9 +21,13 @@
 //! | `<ns>/intensity` | sensor_msgs/Illuminance | out | `illuminance` = perceived emission intensity (§4.1) |
 //! | `<ns>/ps0`..`ps7` | sensor_msgs/Range | out | IR proximity as a distance from the sensor (INFRARED; `+inf` = nothing in range) |
 //! | `<ns>/relative_localisation` | epuck_interfaces/RelativeLocalisation | out | every other robot within the board's range: id, range, bearing, shared intensity |
+//! | `<ns>/observation` | epuck_interfaces/Observation | out | all of the above in one message, unrounded (raw IR values): what a search node reads |
 //! | `<ns>/cmd_vel` | geometry_msgs/Twist | in | `linear.x`, `angular.z`; non-finite commands rejected |
 //!
-//! Every message of a step carries the step's sim time as its stamp.
+//! Every message of a step carries the step's sim time as its stamp. A per-robot topic is
+//! written only while discovery shows a reader for it (checked every 100 ms; a new reader
+//! misses at most that much), because writing 600 unread topics per step costs the loop
+//! more than the world does; `--publish-unread` writes them all.
 //!
 //! # QoS
 //!

@@ -25,6 +25,14 @@ pub struct ParticleState {
     pub personal_best_fitness: f64,
     /// Number of evaluations averaged into `personal_best_fitness`; 0 = not evaluated yet.
     pub personal_best_evaluations: u32,
+    /// For monitoring (the PSO update reads only the fields above): this iteration's
+    /// re-evaluation of the personal best, and the new position's fitness.
+    pub personal_best_evaluation_fitness: f64,
+    pub position_fitness: f64,
+    /// The new position as run this iteration (normalised, clamped to [0, 1]).
+    pub evaluated_position: Vec<f64>,
+    /// Non-finite intensity samples rejected in this iteration's two evaluations.
+    pub rejected_samples: u64,
 }
 
 /// `epuck_interfaces/NeighbourReading`: one robot seen by a range-and-bearing board, with the
@@ -95,6 +103,14 @@ impl RelativeLocalisation {
 /// conversion lives in `epuck_search`, which depends on this crate).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct SearchParameters {
+    /// Sim time from which they apply (the first sample of the evaluation): the search node
+    /// resets its controller at the first observation stamped at or after it.
+    pub valid_from: Time,
+    /// How long they apply, sim seconds (one evaluation); 0 = until replaced.
+    pub duration_s: f64,
+    /// PSO iteration and evaluation within it (0 = personal best, 1 = new position).
+    pub iteration: u64,
+    pub evaluation: u32,
     /// STEP_SIZE, metres.
     pub step_size_m: f64,
     /// RL_RANGE, metres.
@@ -103,6 +119,41 @@ pub struct SearchParameters {
     pub cw_limit_rad: f64,
     /// CCW_LIMIT, radians.
     pub ccw_limit_rad: f64,
+}
+
+/// `epuck_interfaces/Observation`: everything the search controller reads at one control
+/// step in one message (§3), published by the simulator next to the per-sensor topics with
+/// the same, unrounded values.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Observation {
+    /// Time of the readings and the robot's body frame.
+    pub header: Header,
+    /// Odometry pose in the `odom` frame: metres, radians (CCW from +x, in (−π, π]).
+    pub x_m: f64,
+    pub y_m: f64,
+    pub heading_rad: f64,
+    /// Perceived emission intensity.
+    pub intensity: f64,
+    /// Raw IR values of `ps0`..`ps7` (e-puck units).
+    pub proximity: robot::ProximityReadings,
+    /// Every robot the relative-localisation board sees, in the sensor's order.
+    pub neighbours: Vec<NeighbourReading>,
+}
+
+impl Observation {
+    pub fn pose(&self) -> robot::Pose2 {
+        robot::Pose2 {
+            x_m: self.x_m,
+            y_m: self.y_m,
+            heading_rad: self.heading_rad,
+        }
+    }
+
+    /// The readings as the controller's [`robot::NeighbourReading`]s (see
+    /// [`RelativeLocalisation::readings`]).
+    pub fn readings(&self) -> Vec<robot::NeighbourReading> {
+        self.neighbours.iter().map(Into::into).collect()
+    }
 }
 
 /// `epuck_interfaces/SwarmStatus`: progress of the whole swarm (group fitness and where the
@@ -128,6 +179,7 @@ pub struct SwarmStatus {
 ros_message_type!(
     ParticleState => "epuck_interfaces",
     NeighbourReading => "epuck_interfaces",
+    Observation => "epuck_interfaces",
     RelativeLocalisation => "epuck_interfaces",
     SearchParameters => "epuck_interfaces",
     SwarmStatus => "epuck_interfaces",

@@ -355,6 +355,7 @@ mod tests {
         assert_eq!(range[2].ros_type, "float32");
         let state = ParticleState {
             personal_best: vec![0.5],
+            evaluated_position: vec![0.5],
             ..Default::default()
         };
         assert_eq!(fields(&state).unwrap()[2].ros_type, "float64[]");

@@ -86,7 +86,8 @@ pub(crate) use ros_message_type;
 pub const TYPE_NAMES: &[(&str, &str)] = {
     use builtin_interfaces::{Duration, Time};
     use epuck::{
-        NeighbourReading, ParticleState, RelativeLocalisation, SearchParameters, SwarmStatus,
+        NeighbourReading, Observation, ParticleState, RelativeLocalisation, SearchParameters,
+        SwarmStatus,
     };
     use geometry_msgs::{
         Point, Pose, PoseWithCovariance, Quaternion, Twist, TwistWithCovariance, Vector3,
@@ -123,6 +124,7 @@ pub const TYPE_NAMES: &[(&str, &str)] = {
         MarkerArray,
         ParticleState,
         NeighbourReading,
+        Observation,
         RelativeLocalisation,
         SearchParameters,
         SwarmStatus,

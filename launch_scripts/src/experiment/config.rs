@@ -49,7 +49,7 @@ impl Default for AdaptationConfig {
             seed: 1,
             iterations: 100,
             evaluation_s: 120.0,
-            neighbourhood: Neighbourhood::IBEST,
+            neighbourhood: Neighbourhood::default(),
             between_evaluations: BetweenEvaluations::Keep,
             scenario: Scenario::paper_static(),
             world: WorldConfig::default(),

@@ -1,5 +1,7 @@
 //! Seed derivation: every random stream of a run comes from the run's master seed, a stream
-//! name and an index, so a run is reproducible whatever order (or thread) its parts run in.
+//! name and an index, so a run is reproducible whatever order (or thread, or process) its
+//! parts run in: the ROS 2 nodes derive their own streams from the master seed and their
+//! robot index exactly as the in-process run does.
 
 /// The random streams of one adaptation run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

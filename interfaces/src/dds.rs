@@ -1,0 +1,103 @@
+//! What every node's DDS shell shares (cargo feature `ros`): QoS profiles, topic and
+//! endpoint creation for our message types, and the error type.
+
+use ros2_client::qos::{Durability, History, Liveliness, Reliability, WhenFull};
+use ros2_client::{MessageTypeName, Name, Node, Publisher, QosProfile, Subscription};
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+use crate::msg::RosMessageType;
+
+/// Why a node could not start or run.
+#[derive(Debug, thiserror::Error)]
+pub enum DdsError {
+    #[error("DDS: {0}")]
+    Dds(String),
+}
+
+/// Wraps a ros2-client error with what was being done.
+pub fn dds<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> DdsError + '_ {
+    move |e| DdsError::Dds(format!("{what}: {e:?}"))
+}
+
+/// Reliable, volatile, keep last `depth`: rclpy's default profile (depth 10). A reliable
+/// writer serves reliable and best-effort readers alike. A full send window fails the write
+/// at once (the caller counts it) instead of blocking the node.
+pub fn reliable(depth: usize) -> QosProfile {
+    QosProfile {
+        reliability: Reliability::Reliable {
+            when_full: WhenFull::Fail,
+        },
+        durability: Durability::Volatile,
+        history: History::KeepLast { depth },
+        deadline: None,
+        lifespan: None,
+        liveliness: Liveliness::Automatic,
+        liveliness_lease: None,
+    }
+}
+
+/// [`reliable`] for readers: a full reader queue keeps the writer waiting briefly (the DDS
+/// default) rather than dropping samples.
+pub fn reliable_reader(depth: usize) -> QosProfile {
+    QosProfile {
+        reliability: Reliability::Reliable {
+            when_full: WhenFull::DEFAULT,
+        },
+        ..reliable(depth)
+    }
+}
+
+pub fn type_name<M: RosMessageType>() -> MessageTypeName {
+    MessageTypeName::new(M::PACKAGE, M::NAME)
+}
+
+/// A publisher of `M` on `<namespace>/<base>`.
+pub fn publisher<M: RosMessageType + Serialize>(
+    node: &mut Node,
+    namespace: &str,
+    base: &str,
+    qos: &QosProfile,
+) -> Result<Publisher<M>, DdsError> {
+    let name = Name::new(namespace, base).map_err(dds("topic name"))?;
+    let topic = node
+        .create_topic(&name, type_name::<M>(), qos)
+        .map_err(dds("create topic"))?;
+    node.create_publisher(&topic, Some(qos.clone()))
+        .map_err(dds("create publisher"))
+}
+
+/// A subscription to `M` on `<namespace>/<base>`.
+pub fn subscription<M: RosMessageType + DeserializeOwned + 'static>(
+    node: &mut Node,
+    namespace: &str,
+    base: &str,
+    qos: &QosProfile,
+) -> Result<Subscription<M>, DdsError> {
+    let name = Name::new(namespace, base).map_err(dds("topic name"))?;
+    let topic = node
+        .create_topic(&name, type_name::<M>(), qos)
+        .map_err(dds("create topic"))?;
+    node.create_subscription(&topic, Some(qos.clone()))
+        .map_err(dds("create subscription"))
+}
+
+/// Rate-limited warnings: the first `limit` of a kind are printed, the rest only counted.
+#[derive(Debug, Clone, Default)]
+pub struct WarnCounter {
+    pub count: u64,
+}
+
+impl WarnCounter {
+    pub const LIMIT: u64 = 10;
+
+    pub fn warn(&mut self, who: &str, message: impl FnOnce() -> String) {
+        self.count += 1;
+        if self.count <= Self::LIMIT {
+            eprintln!("[{who}] warning: {}", message());
+            if self.count == Self::LIMIT {
+                eprintln!("[{who}] (further warnings of this kind are only counted)");
+            }
+        }
+    }
+}

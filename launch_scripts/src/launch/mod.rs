@@ -1,0 +1,479 @@
+//! `swarm launch`: the whole system over DDS. The simulator node, one search node and one
+//! PSO adapter node per robot (101 nodes for 50 robots), all in one process sharing one
+//! DDS participant (default), or one process per robot (`--processes per-robot`, 51
+//! participants). The launcher's own node (`/swarm_launch`) listens to `/swarm/status` and
+//! `/swarm/particle_states`, shows progress, and writes the same `iterations.csv` as
+//! `swarm adapt` ([`monitor`]); everything is derived from one configuration ([`plan`]).
+
+pub mod monitor;
+pub mod plan;
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context as _, Result, bail};
+use epuck_interfaces::dds as shared;
+use epuck_interfaces::msg::epuck::{ParticleState, SwarmStatus};
+use futures::StreamExt;
+use indicatif::{ProgressBar, ProgressStyle};
+use ros2_client::{Context, ContextOptions, NodeName, NodeOptions};
+use serde::Serialize;
+use tokio::sync::watch;
+
+use crate::experiment::{AdaptationConfig, IterationRow, RunRecorder, Summary};
+use monitor::Monitor;
+use plan::Stepping;
+
+/// Where the robots' nodes run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Processes {
+    /// Every node in this process, in one DDS participant.
+    One,
+    /// Each robot's search and adapter nodes in a process (and participant) of its own.
+    PerRobot,
+}
+
+/// How to launch (besides the experiment's configuration).
+#[derive(Debug, Clone)]
+pub struct LaunchOptions {
+    pub out: PathBuf,
+    pub force: bool,
+    pub quiet: bool,
+    pub processes: Processes,
+    pub stepping: Stepping,
+}
+
+/// Totals over the robots' nodes (one-process launches; per-robot processes log their own).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct NodeTotals {
+    pub observations: u64,
+    pub commands: u64,
+    /// Answers that waited for the adapter's next parameters.
+    pub held: u64,
+    /// ... and were given with the old ones after the wait ran out.
+    pub released_on_timeout: u64,
+    pub samples: u64,
+    pub evaluations: u64,
+    pub incomplete_moves: u64,
+    pub rejected_neighbour_states: u64,
+    pub malformed_messages: u64,
+    pub write_errors: u64,
+}
+
+/// `launch.json`: how the DDS run went.
+#[derive(Debug, Clone, Serialize)]
+pub struct LaunchReport {
+    pub processes: Processes,
+    pub robots: usize,
+    pub nodes: usize,
+    pub domain_id: u16,
+    pub wall_s: f64,
+    /// Wall seconds from the launch until every robot's search node and adapter were
+    /// matched with the simulator (as the simulator's discovery saw it).
+    pub all_connected_after_s: Option<f64>,
+    /// Simulated seconds per wall second over the stepping loop.
+    pub real_time_factor: f64,
+    pub completed_iterations: u64,
+    pub interrupted: bool,
+    pub simulator: Option<epuck_sim::node::Summary>,
+    pub nodes_total: Option<NodeTotals>,
+    pub ignored_monitor_messages: u64,
+}
+
+/// Run one launch of `config`. Returns the report; the run's files are in `options.out`.
+pub fn run(config: &AdaptationConfig, options: &LaunchOptions) -> Result<LaunchReport> {
+    config.validate()?;
+    let domain_id =
+        epuck_interfaces::naming::domain_id_from(std::env::var("ROS_DOMAIN_ID").ok().as_deref())
+            .map_err(anyhow::Error::msg)?;
+    let started = Instant::now();
+    let mut recorder = RunRecorder::create(&options.out, config, options.force)?;
+    let context = Context::with_options(ContextOptions::new().domain_id(domain_id))
+        .map_err(|e| anyhow::anyhow!("create DDS participant: {e:?}"))?;
+    let n = config.world.robots;
+
+    let interrupted = Arc::new(AtomicBool::new(false));
+    {
+        let flag = Arc::clone(&interrupted);
+        let first = AtomicBool::new(true);
+        if let Err(e) = ctrlc::set_handler(move || {
+            if !first.swap(false, Ordering::Relaxed) {
+                std::process::exit(130);
+            }
+            flag.store(true, Ordering::Relaxed);
+        }) {
+            eprintln!("swarm launch: cannot install the signal handler: {e}");
+        }
+    }
+
+    // The robots first, so that they are there when the simulator looks for them.
+    let mut children = Vec::new();
+    let (stop_tx, stop_rx) = watch::channel(false);
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_time()
+        .build()
+        .context("tokio runtime")?;
+    let local = tokio::task::LocalSet::new();
+    let mut search_tasks = Vec::new();
+    let mut adapter_tasks = Vec::new();
+    match options.processes {
+        Processes::One => {
+            for i in 0..n {
+                let s = plan::search_settings(config, i, domain_id);
+                let a = plan::adapter_settings(config, i, domain_id)?;
+                search_tasks.push(local.spawn_local(epuck_search::node::dds::run(
+                    context.clone(),
+                    s,
+                    stop_rx.clone(),
+                )));
+                adapter_tasks.push(local.spawn_local(pso_adapter::node::dds::run(
+                    context.clone(),
+                    a,
+                    stop_rx.clone(),
+                )));
+            }
+        }
+        Processes::PerRobot => {
+            let logs = options.out.join("logs");
+            std::fs::create_dir_all(&logs)
+                .with_context(|| format!("creating {}", logs.display()))?;
+            let exe = std::env::current_exe().context("locating the swarm executable")?;
+            let config_file = options.out.join(RunRecorder::CONFIG_TOML);
+            for i in 0..n {
+                children.push(spawn_robot(&exe, &config_file, i, &logs)?);
+            }
+        }
+    }
+
+    // The simulator steps on a thread of its own (its loop is busy; the robots' nodes and
+    // the monitor share this thread).
+    let sim_settings = plan::sim_settings(config, domain_id, options.stepping)?;
+    let sim_stop = Arc::new(AtomicBool::new(false));
+    let sim = {
+        let context = context.clone();
+        let stop = Arc::clone(&sim_stop);
+        std::thread::Builder::new()
+            .name("epuck_sim".into())
+            .spawn(move || epuck_sim::node::run_with_context(context, sim_settings, stop))
+            .context("starting the simulator thread")?
+    };
+
+    let bar = if options.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(config.iterations as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} iterations, ETA {eta}  {msg}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    bar.set_message("waiting for every robot to connect");
+
+    let mut summary = Summary {
+        tool: format!("swarm {} launch", env!("CARGO_PKG_VERSION")),
+        config: config.clone(),
+        completed_iterations: 0,
+        complete: false,
+        wall_time_s: 0.0,
+        best_particle: None,
+        error: None,
+    };
+    let monitor_result = local.block_on(
+        &runtime,
+        watch_run(
+            &context,
+            config,
+            &mut recorder,
+            &mut summary,
+            &bar,
+            &sim,
+            &interrupted,
+            started,
+        ),
+    );
+    bar.finish_and_clear();
+
+    // Stop everything and collect the nodes' figures.
+    sim_stop.store(true, Ordering::Relaxed);
+    let _ = stop_tx.send(true);
+    let mut totals = NodeTotals::default();
+    let mut node_errors = Vec::new();
+    local.block_on(&runtime, async {
+        for t in search_tasks {
+            match t.await {
+                Ok(Ok(s)) => {
+                    totals.observations += s.counters.observations;
+                    totals.commands += s.counters.commands;
+                    totals.held += s.counters.held;
+                    totals.released_on_timeout += s.counters.released_on_timeout;
+                    totals.malformed_messages += s.malformed_messages;
+                    totals.write_errors += s.write_errors;
+                }
+                Ok(Err(e)) => node_errors.push(format!("search node: {e}")),
+                Err(e) => node_errors.push(format!("search node task: {e}")),
+            }
+        }
+        for t in adapter_tasks {
+            match t.await {
+                Ok(Ok(s)) => {
+                    totals.samples += s.samples;
+                    totals.evaluations += s.evaluations;
+                    totals.incomplete_moves += s.incomplete_moves;
+                    totals.rejected_neighbour_states += s.rejected_neighbour_states;
+                    totals.malformed_messages += s.malformed_messages;
+                    totals.write_errors += s.write_errors;
+                }
+                Ok(Err(e)) => node_errors.push(format!("adapter node: {e}")),
+                Err(e) => node_errors.push(format!("adapter node task: {e}")),
+            }
+        }
+    });
+    for mut c in children {
+        stop_child(&mut c);
+    }
+    let sim_summary = match sim.join() {
+        Ok(Ok(s)) => Some(s),
+        Ok(Err(e)) => {
+            node_errors.push(format!("simulator: {e}"));
+            None
+        }
+        Err(_) => {
+            node_errors.push("simulator thread panicked".into());
+            None
+        }
+    };
+    let monitor = monitor_result?;
+    let report = LaunchReport {
+        processes: options.processes,
+        robots: n,
+        nodes: 1 + 2 * n,
+        domain_id,
+        wall_s: started.elapsed().as_secs_f64(),
+        all_connected_after_s: sim_summary.as_ref().and_then(|s| s.all_connected_after_s),
+        real_time_factor: sim_summary.as_ref().map_or(0.0, |s| s.real_time_factor),
+        completed_iterations: monitor.completed,
+        interrupted: monitor.interrupted,
+        simulator: sim_summary,
+        nodes_total: (options.processes == Processes::One).then_some(totals),
+        ignored_monitor_messages: monitor.ignored,
+    };
+    crate::experiment::record::write_atomic(
+        &options.out.join("launch.json"),
+        &serde_json::to_vec_pretty(&report)?,
+    )?;
+    if !node_errors.is_empty() {
+        summary.error = Some(node_errors.join("; "));
+        recorder.write_summary(&summary)?;
+        bail!("{}", node_errors.join("; "));
+    }
+    Ok(report)
+}
+
+struct Watched {
+    completed: u64,
+    interrupted: bool,
+    ignored: u64,
+}
+
+/// The launcher's node: progress and records until every iteration is in, the simulator
+/// stopped (plus a grace period for the last states), or the user interrupted.
+#[allow(clippy::too_many_arguments)]
+async fn watch_run(
+    context: &Context,
+    config: &AdaptationConfig,
+    recorder: &mut RunRecorder,
+    summary: &mut Summary,
+    bar: &ProgressBar,
+    sim: &std::thread::JoinHandle<Result<epuck_sim::node::Summary, epuck_sim::node::NodeError>>,
+    interrupted: &AtomicBool,
+    started: Instant,
+) -> Result<Watched> {
+    /// After the simulator stops, how long to wait for the last particle states.
+    const GRACE: Duration = Duration::from_secs(10);
+    let mut node = context
+        .new_node(
+            NodeName::new("/", "swarm_launch").map_err(|e| anyhow::anyhow!("{e:?}"))?,
+            NodeOptions::new()
+                .enable_rosout(false)
+                .start_parameter_services(false),
+        )
+        .map_err(|e| anyhow::anyhow!("create node: {e:?}"))?;
+    let qos = shared::reliable_reader(64);
+    let status = shared::subscription::<SwarmStatus>(&mut node, "/swarm", "status", &qos)?;
+    let (ns, base) = pso_adapter::node::NEIGHBOURHOOD_TOPIC;
+    let states = shared::subscription::<ParticleState>(&mut node, ns, base, &qos)?;
+    let mut status_stream = Box::pin(status.async_stream());
+    let mut state_stream = Box::pin(states.async_stream());
+    let mut monitor = Monitor::new(config.clone());
+    let mut ignored = 0u64;
+    let mut sim_done_at: Option<Instant> = None;
+    let mut tick = tokio::time::interval(Duration::from_millis(100));
+    let total = config.iterations as u64;
+    loop {
+        tokio::select! {
+            item = status_stream.next() => match item {
+                Some(Ok((s, _))) => monitor.on_status(&s),
+                Some(Err(_)) => ignored += 1,
+                None => break,
+            },
+            item = state_stream.next() => match item {
+                Some(Ok((m, _))) => {
+                    if let Err(e) = monitor.on_state(&m) {
+                        ignored += 1;
+                        if ignored <= 10 {
+                            bar.println(format!("swarm launch: particle state ignored: {e}"));
+                        }
+                    }
+                }
+                Some(Err(_)) => ignored += 1,
+                None => break,
+            },
+            _ = tick.tick() => {
+                if interrupted.load(Ordering::Relaxed) {
+                    break;
+                }
+                if sim.is_finished() {
+                    let since = *sim_done_at.get_or_insert_with(Instant::now);
+                    if since.elapsed() >= GRACE {
+                        break;
+                    }
+                }
+                if let Some(s) = monitor.last_status() {
+                    bar.set_message(format!(
+                        "iteration {}, sim {:.0} s, {:.1}x real time, states {}/{}",
+                        s.iteration,
+                        s.sim_time_s,
+                        s.real_time_factor,
+                        monitor.states_for_next(),
+                        config.world.robots
+                    ));
+                }
+            }
+        }
+        for outcome in monitor.take_ready() {
+            let row = IterationRow::new(&outcome, config);
+            recorder.append(&row)?;
+            summary.completed_iterations = outcome.iteration + 1;
+            summary.complete = summary.completed_iterations == config.iterations;
+            summary.wall_time_s = started.elapsed().as_secs_f64();
+            recorder.write_summary(summary)?;
+            bar.inc(1);
+            bar.println(format!(
+                "iteration {:>3}: fitness {:.4} (pbest {:.4}), targets found {} / {}",
+                row.iteration,
+                row.new_fitness_mean,
+                row.pbest_fitness_mean,
+                row.new_targets_found,
+                row.pbest_targets_found
+            ));
+        }
+        if monitor.completed() >= total {
+            break;
+        }
+    }
+    summary.wall_time_s = started.elapsed().as_secs_f64();
+    let interrupted = interrupted.load(Ordering::Relaxed);
+    if !summary.complete {
+        summary.error = Some(if interrupted {
+            "interrupted".into()
+        } else {
+            format!(
+                "the run ended after {} of {} iterations (see launch.json)",
+                monitor.completed(),
+                total
+            )
+        });
+    }
+    recorder.write_summary(summary)?;
+    Ok(Watched {
+        completed: monitor.completed(),
+        interrupted,
+        ignored,
+    })
+}
+
+fn spawn_robot(exe: &Path, config: &Path, i: usize, logs: &Path) -> Result<Child> {
+    let log = logs.join(format!("robot_{i}.log"));
+    let file =
+        std::fs::File::create(&log).with_context(|| format!("creating {}", log.display()))?;
+    let err = file.try_clone()?;
+    Command::new(exe)
+        .arg("robot")
+        .arg("--config")
+        .arg(config)
+        .arg("--robot-id")
+        .arg(i.to_string())
+        .stdin(Stdio::null())
+        .stdout(file)
+        .stderr(err)
+        .spawn()
+        .with_context(|| format!("starting robot {i}'s process"))
+}
+
+/// SIGTERM, then wait up to 5 s, then SIGKILL.
+fn stop_child(c: &mut Child) {
+    // SAFETY: kill(2) on a child we started and have not reaped.
+    unsafe {
+        libc::kill(c.id() as libc::pid_t, libc::SIGTERM);
+    }
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while Instant::now() < deadline {
+        if let Ok(Some(_)) = c.try_wait() {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let _ = c.kill();
+    let _ = c.wait();
+}
+
+/// `swarm robot`: one robot's search and adapter nodes in a participant of their own (what
+/// `--processes per-robot` starts). Runs until SIGINT or SIGTERM.
+pub fn run_robot(config: &AdaptationConfig, robot_id: usize) -> Result<()> {
+    config.validate()?;
+    if robot_id >= config.world.robots {
+        bail!(
+            "robot id {robot_id} is not in a swarm of {}",
+            config.world.robots
+        );
+    }
+    let domain_id =
+        epuck_interfaces::naming::domain_id_from(std::env::var("ROS_DOMAIN_ID").ok().as_deref())
+            .map_err(anyhow::Error::msg)?;
+    let context = Context::with_options(ContextOptions::new().domain_id(domain_id))
+        .map_err(|e| anyhow::anyhow!("create DDS participant: {e:?}"))?;
+    let (stop_tx, stop) = watch::channel(false);
+    ctrlc::set_handler(move || {
+        let _ = stop_tx.send(true);
+    })
+    .context("installing the signal handler")?;
+    let search = plan::search_settings(config, robot_id, domain_id);
+    let adapter = plan::adapter_settings(config, robot_id, domain_id)?;
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_time()
+        .build()
+        .context("tokio runtime")?;
+    let local = tokio::task::LocalSet::new();
+    let (s, a) = local.block_on(&runtime, async {
+        let s = tokio::task::spawn_local(epuck_search::node::dds::run(
+            context.clone(),
+            search,
+            stop.clone(),
+        ));
+        let a =
+            tokio::task::spawn_local(pso_adapter::node::dds::run(context.clone(), adapter, stop));
+        (s.await, a.await)
+    });
+    let s = s.context("search node task")??;
+    let a = a.context("adapter node task")??;
+    println!("{}", serde_json::to_string(&s)?);
+    println!("{}", serde_json::to_string(&a)?);
+    Ok(())
+}

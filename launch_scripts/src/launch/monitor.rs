@@ -1,0 +1,251 @@
+//! What the launcher learns from the topics, turned into the in-process run's records:
+//! group fitness per evaluation from `/swarm/status`, individual fitness and particles from
+//! `/swarm/particle_states`. Pure: the DDS part only feeds it.
+
+use std::collections::BTreeMap;
+
+use epuck_interfaces::msg::epuck::{ParticleState, SwarmStatus};
+use epuck_search::SearchParams;
+
+use crate::experiment::{AdaptationConfig, Evaluation, IterationOutcome};
+
+/// Why a message was not used.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Ignored {
+    #[error("robot {0} is not in the swarm")]
+    UnknownRobot(u32),
+    #[error("iteration {0} is not part of the run")]
+    OutOfRun(u64),
+    #[error("robot {robot} sent a second state for iteration {iteration}")]
+    Duplicate { robot: u32, iteration: u64 },
+    #[error("robot {robot}'s evaluated position cannot be scaled: {reason}")]
+    BadPosition { robot: u32, reason: String },
+}
+
+/// Collects one run.
+#[derive(Debug)]
+pub struct Monitor {
+    config: AdaptationConfig,
+    /// Global evaluation index → targets found before it began.
+    found_before: BTreeMap<u64, u64>,
+    states: BTreeMap<u64, BTreeMap<u32, ParticleState>>,
+    next: u64,
+    last_status: Option<SwarmStatus>,
+}
+
+impl Monitor {
+    pub fn new(config: AdaptationConfig) -> Self {
+        Self {
+            config,
+            found_before: BTreeMap::new(),
+            states: BTreeMap::new(),
+            next: 0,
+            last_status: None,
+        }
+    }
+
+    pub fn last_status(&self) -> Option<&SwarmStatus> {
+        self.last_status.as_ref()
+    }
+
+    /// Iterations turned into rows so far.
+    pub fn completed(&self) -> u64 {
+        self.next
+    }
+
+    /// States received for the iteration in progress.
+    pub fn states_for_next(&self) -> usize {
+        self.states.get(&self.next).map_or(0, BTreeMap::len)
+    }
+
+    pub fn on_status(&mut self, s: &SwarmStatus) {
+        let e = 2 * s.iteration + u64::from(s.evaluation);
+        let before = s
+            .targets_found
+            .saturating_sub(s.targets_found_in_evaluation);
+        self.found_before.entry(e).or_insert(before);
+        self.last_status = Some(*s);
+    }
+
+    pub fn on_state(&mut self, m: &ParticleState) -> Result<(), Ignored> {
+        if m.robot_id as usize >= self.config.world.robots {
+            return Err(Ignored::UnknownRobot(m.robot_id));
+        }
+        if m.iteration < self.next || m.iteration >= self.config.iterations as u64 {
+            return Err(Ignored::OutOfRun(m.iteration));
+        }
+        if let Err(e) = self.config.param_ranges.scale(&m.evaluated_position) {
+            return Err(Ignored::BadPosition {
+                robot: m.robot_id,
+                reason: e.to_string(),
+            });
+        }
+        let states = self.states.entry(m.iteration).or_default();
+        if states.contains_key(&m.robot_id) {
+            return Err(Ignored::Duplicate {
+                robot: m.robot_id,
+                iteration: m.iteration,
+            });
+        }
+        states.insert(m.robot_id, m.clone());
+        Ok(())
+    }
+
+    /// The iterations that are complete (every robot's state and both evaluations' group
+    /// fitness known), in order.
+    pub fn take_ready(&mut self) -> Vec<IterationOutcome> {
+        let mut out = Vec::new();
+        let n = self.config.world.robots;
+        while let Some(states) = self.states.get(&self.next)
+            && states.len() == n
+        {
+            let e = 2 * self.next;
+            let (Some(&b0), Some(&b1), Some(&b2)) = (
+                self.found_before.get(&e),
+                self.found_before.get(&(e + 1)),
+                self.found_before.get(&(e + 2)),
+            ) else {
+                break;
+            };
+            let Some(states) = self.states.remove(&self.next) else {
+                break;
+            };
+            out.push(self.outcome(self.next, &states, [b0, b1, b2]));
+            self.found_before.retain(|&k, _| k >= e + 2);
+            self.next += 1;
+        }
+        out
+    }
+
+    fn outcome(
+        &self,
+        iteration: u64,
+        states: &BTreeMap<u32, ParticleState>,
+        found_before: [u64; 3],
+    ) -> IterationOutcome {
+        let states: Vec<&ParticleState> = states.values().collect();
+        let key = |s: &ParticleState| {
+            if s.personal_best_evaluations == 0 {
+                f64::NEG_INFINITY
+            } else {
+                s.personal_best_fitness
+            }
+        };
+        // As `Swarm::best_particle`: highest, first index on ties.
+        let mut best = 0;
+        for (i, s) in states.iter().enumerate().skip(1) {
+            if key(s) > key(states[best]) {
+                best = i;
+            }
+        }
+        let params: Vec<SearchParams> = states
+            .iter()
+            .map(|s| {
+                self.config
+                    .param_ranges
+                    .scale(&s.evaluated_position)
+                    .unwrap_or_default()
+            })
+            .collect();
+        let steps = (iteration + 1) * 2 * self.config.steps_per_evaluation();
+        let it = usize::try_from(iteration).unwrap_or(usize::MAX);
+        IterationOutcome {
+            iteration: it,
+            phase: self.config.scenario.phase_index_at(it),
+            personal_best: Evaluation {
+                individual: states
+                    .iter()
+                    .map(|s| s.personal_best_evaluation_fitness)
+                    .collect(),
+                targets_found: found_before[1] - found_before[0].min(found_before[1]),
+                rejected_samples: states.iter().map(|s| s.rejected_samples).sum(),
+            },
+            new_position: Evaluation {
+                individual: states.iter().map(|s| s.position_fitness).collect(),
+                targets_found: found_before[2] - found_before[1].min(found_before[2]),
+                rejected_samples: 0,
+            },
+            new_position_params: params,
+            best_particle: best,
+            best_personal_best_fitness: states[best].personal_best_fitness,
+            sim_time_s: steps as f64 * self.config.world.control_step_s,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use epuck_interfaces::msg::builtin_interfaces::Time;
+
+    fn config() -> AdaptationConfig {
+        let mut c = AdaptationConfig {
+            iterations: 2,
+            ..AdaptationConfig::default()
+        };
+        c.world.robots = 2;
+        c
+    }
+
+    fn status(iteration: u64, evaluation: u32, total: u64, in_eval: u64) -> SwarmStatus {
+        SwarmStatus {
+            stamp: Time::default(),
+            iteration,
+            evaluation,
+            targets_found: total,
+            targets_found_in_evaluation: in_eval,
+            sim_time_s: 0.0,
+            real_time_factor: 1.0,
+        }
+    }
+
+    fn state(robot: u32, iteration: u64, pbest: f64) -> ParticleState {
+        ParticleState {
+            robot_id: robot,
+            iteration,
+            personal_best: vec![0.5; 4],
+            personal_best_fitness: pbest,
+            personal_best_evaluations: 1,
+            personal_best_evaluation_fitness: pbest,
+            position_fitness: pbest / 2.0,
+            evaluated_position: vec![0.0, 0.5, 1.0, 2.0],
+            rejected_samples: 1,
+        }
+    }
+
+    #[test]
+    fn rows_need_every_robot_and_both_group_fitnesses() {
+        let mut m = Monitor::new(config());
+        m.on_status(&status(0, 0, 0, 0));
+        m.on_status(&status(0, 0, 3, 3));
+        m.on_status(&status(0, 1, 5, 1)); // evaluation 0 found 4
+        m.on_state(&state(0, 0, 0.3)).unwrap();
+        assert!(m.take_ready().is_empty(), "robot 1 missing");
+        m.on_state(&state(1, 0, 0.4)).unwrap();
+        assert_eq!(
+            m.on_state(&state(1, 0, 0.4)),
+            Err(Ignored::Duplicate {
+                robot: 1,
+                iteration: 0
+            })
+        );
+        assert!(m.take_ready().is_empty(), "evaluation 1 not finished");
+        m.on_status(&status(1, 0, 11, 0)); // evaluation 1 found 7
+        let rows = m.take_ready();
+        assert_eq!(rows.len(), 1);
+        let r = &rows[0];
+        assert_eq!(r.personal_best.targets_found, 4);
+        assert_eq!(r.new_position.targets_found, 7);
+        assert_eq!(r.personal_best.individual, [0.3, 0.4]);
+        assert_eq!(r.new_position.individual, [0.15, 0.2]);
+        assert_eq!(r.best_particle, 1);
+        assert_eq!(r.personal_best.rejected_samples, 2);
+        // Clamped before scaling: 2.0 → the top of the CCW range.
+        assert_eq!(r.new_position_params[0].ccw_limit_rad, std::f64::consts::PI);
+        assert_eq!(r.sim_time_s, 2.0 * 1875.0 * 0.064);
+        assert_eq!(m.completed(), 1);
+        assert_eq!(m.on_state(&state(0, 0, 0.3)), Err(Ignored::OutOfRun(0)));
+        assert_eq!(m.on_state(&state(0, 2, 0.3)), Err(Ignored::OutOfRun(2)));
+        assert_eq!(m.on_state(&state(5, 1, 0.3)), Err(Ignored::UnknownRobot(5)));
+    }
+}

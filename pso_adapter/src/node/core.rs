@@ -1,0 +1,465 @@
+//! The adapter node's logic without DDS: [`RobotAdapter`] driven by stamped intensity
+//! samples, its actions turned into the messages the node publishes.
+//!
+//! Time is the samples' stamps (sim time in our runs): an evaluation ends at the first
+//! sample at least `evaluation_s − sample_period_s / 2` after it began, i.e. at the sample
+//! nearest to `evaluation_s`, so float rounding of the stamps cannot shift a boundary by a
+//! step. The simulator ends its evaluations on the same step.
+//!
+//! A particle that moves when its last neighbour's state arrives (after its own last
+//! sample) starts its next evaluation at that sample's time and counts that sample as the
+//! evaluation's first, as if the exchange had taken no time (the search node holds the
+//! answer to it meanwhile, see `epuck_search::node::core`). So an adaptation over DDS
+//! measures exactly the samples of the in-process run.
+
+use epuck_interfaces::msg::builtin_interfaces::Time;
+use epuck_interfaces::msg::epuck::{ParticleState as ParticleStateMsg, SearchParameters};
+use epuck_search::{ParamError, ParamRanges};
+use rand::Rng;
+
+use crate::{
+    AdapterAction, AdapterConfig, EvaluationKind, Neighbourhood, ParticleMessage, ParticleState,
+    PsoError, PsoParams, Rejected, RobotAdapter,
+};
+
+/// What the node must publish or log.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Output {
+    /// On `<ns>/search_parameters`.
+    Assign(SearchParameters),
+    /// On the neighbourhood topic.
+    Broadcast(ParticleStateMsg),
+    /// An evaluation ended (for the log).
+    Evaluated {
+        iteration: u64,
+        evaluation: EvaluationKind,
+        fitness: f64,
+        samples: u64,
+    },
+    /// The particle moved without these neighbours' states (timeout).
+    MovedWithout { iteration: u64, missing: Vec<usize> },
+}
+
+/// Static settings of one robot's adapter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AdapterSetup {
+    pub robot_id: usize,
+    pub swarm_size: usize,
+    pub neighbourhood: Neighbourhood,
+    pub pso: PsoParams,
+    pub ranges: ParamRanges,
+    /// Nominal evaluation length, sim seconds (§4.1: 120 s).
+    pub evaluation_s: f64,
+    /// Period of the intensity samples (the control step, 64 ms).
+    pub sample_period_s: f64,
+    pub max_intensity: f64,
+    pub neighbour_timeout_s: f64,
+}
+
+impl AdapterSetup {
+    /// The evaluation as the simulator counts it: a whole number of sample periods.
+    pub fn effective_evaluation_s(&self) -> f64 {
+        (self.evaluation_s / self.sample_period_s).round() * self.sample_period_s
+    }
+
+    fn adapter_config(&self) -> AdapterConfig {
+        AdapterConfig {
+            evaluation_s: self.effective_evaluation_s() - 0.5 * self.sample_period_s,
+            max_intensity: self.max_intensity,
+            neighbour_timeout_s: self.neighbour_timeout_s,
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), String> {
+        let p = self.sample_period_s;
+        if !(p.is_finite() && p > 0.0) {
+            return Err(format!("sample period must be finite and > 0, got {p}"));
+        }
+        if !(self.evaluation_s.is_finite() && self.evaluation_s >= p) {
+            return Err(format!(
+                "evaluation_s must be finite and at least one sample period ({p} s), got {}",
+                self.evaluation_s
+            ));
+        }
+        if self.robot_id >= self.swarm_size {
+            return Err(format!(
+                "robot id {} is not in a swarm of {}",
+                self.robot_id, self.swarm_size
+            ));
+        }
+        self.ranges.validate().map_err(|e| e.to_string())?;
+        self.adapter_config()
+            .validate()
+            .map_err(|e| e.to_string())?;
+        self.pso.validate().map_err(|e| e.to_string())
+    }
+}
+
+/// What the current iteration measured, for the broadcast's monitoring fields.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct IterationRecord {
+    personal_best_fitness: f64,
+    position_fitness: f64,
+    evaluated_position: Vec<f64>,
+    rejected_samples: u64,
+}
+
+/// One robot's adapter, fed with stamped samples and neighbour messages.
+#[derive(Debug)]
+pub struct AdapterCore<R> {
+    setup: AdapterSetup,
+    /// Until the first sample (the adapter's clock starts there).
+    rng: Option<R>,
+    adapter: Option<RobotAdapter<R>>,
+    last_sample: Option<(f64, f64)>,
+    record: IterationRecord,
+}
+
+fn secs(t: Time) -> f64 {
+    t.as_nanos() as f64 * 1e-9
+}
+
+impl<R: Rng> AdapterCore<R> {
+    pub fn new(setup: AdapterSetup, rng: R) -> Result<Self, String> {
+        setup.validate()?;
+        Ok(Self {
+            setup,
+            rng: Some(rng),
+            adapter: None,
+            last_sample: None,
+            record: IterationRecord::default(),
+        })
+    }
+
+    pub fn setup(&self) -> &AdapterSetup {
+        &self.setup
+    }
+
+    pub fn adapter(&self) -> Option<&RobotAdapter<R>> {
+        self.adapter.as_ref()
+    }
+
+    /// One intensity sample stamped `stamp`. Out-of-order samples are ignored.
+    pub fn on_sample(&mut self, stamp: Time, intensity: f64) -> Result<Vec<Output>, PsoError> {
+        let now = secs(stamp);
+        if self.last_sample.is_some_and(|(t, _)| now <= t) {
+            return Ok(Vec::new());
+        }
+        self.last_sample = Some((now, intensity));
+        let mut actions = Vec::new();
+        if self.adapter.is_none() {
+            let Some(rng) = self.rng.take() else {
+                return Ok(Vec::new());
+            };
+            let (adapter, first) = RobotAdapter::new(
+                self.setup.robot_id,
+                self.setup.swarm_size,
+                self.setup.neighbourhood,
+                self.setup.pso.clone(),
+                self.setup.adapter_config(),
+                rng,
+                now,
+            )?;
+            self.adapter = Some(adapter);
+            actions.push(first);
+        }
+        if !intensity.is_finite() {
+            self.record.rejected_samples += 1;
+        }
+        let Some(adapter) = self.adapter.as_mut() else {
+            return Ok(Vec::new());
+        };
+        // `on_sample` measures the sample itself when the particle moves within it; a move
+        // on a timeout (`poll`) comes after the sample was passed over while waiting.
+        actions.extend(adapter.on_sample(now, intensity));
+        let mut out = self.outputs(actions, false);
+        let Some(adapter) = self.adapter.as_mut() else {
+            return Ok(out);
+        };
+        let polled = adapter.poll(now);
+        out.extend(self.outputs(polled, true));
+        Ok(out)
+    }
+
+    /// A message on the neighbourhood topic. Our own and other non-neighbours' are
+    /// `Err(NotANeighbour)` (the caller ignores those quietly).
+    pub fn on_neighbour(&mut self, msg: &ParticleStateMsg) -> Result<Vec<Output>, Rejected> {
+        let Some(adapter) = self.adapter.as_mut() else {
+            // Before our first sample we are at iteration 0 and cannot have neighbours'
+            // iteration-0 results yet; a state this early is from an earlier run.
+            return Err(Rejected::WrongIteration {
+                got: msg.iteration,
+                current: 0,
+            });
+        };
+        let now = self.last_sample.map_or(0.0, |(t, _)| t);
+        let message = ParticleMessage {
+            robot_id: msg.robot_id as usize,
+            iteration: msg.iteration,
+            state: ParticleState {
+                personal_best: msg.personal_best.clone(),
+                personal_best_fitness: msg.personal_best_fitness,
+                personal_best_evaluations: msg.personal_best_evaluations,
+            },
+        };
+        let actions = adapter.on_neighbour(now, message)?;
+        Ok(self.outputs(actions, true))
+    }
+
+    /// Turn actions into outputs. `refeed`: the actions come after the last sample was
+    /// handled while waiting (a neighbour's message, a timeout), so an evaluation that
+    /// starts now is given that sample as its first.
+    fn outputs(&mut self, actions: Vec<AdapterAction>, refeed: bool) -> Vec<Output> {
+        let mut out = Vec::with_capacity(actions.len());
+        let mut queue = std::collections::VecDeque::from(actions);
+        while let Some(action) = queue.pop_front() {
+            match action {
+                AdapterAction::Run {
+                    iteration,
+                    evaluation,
+                    candidate,
+                } => {
+                    let (start, _) = self.last_sample.unwrap_or((0.0, 0.0));
+                    if evaluation == EvaluationKind::NewPosition {
+                        self.record.evaluated_position = candidate.clone();
+                    }
+                    match self.assignment(start, iteration, evaluation, &candidate) {
+                        Ok(a) => out.push(Output::Assign(a)),
+                        // Cannot happen: the ranges were validated and the candidate has the
+                        // PSO's dimension (checked against the controller by the setup).
+                        Err(e) => eprintln!("[pso_adapter] cannot scale {candidate:?}: {e}"),
+                    }
+                }
+                AdapterAction::Broadcast(m) => {
+                    out.push(Output::Broadcast(self.broadcast(&m)));
+                    self.record = IterationRecord::default();
+                }
+                AdapterAction::Evaluated {
+                    iteration,
+                    evaluation,
+                    fitness,
+                    samples,
+                } => {
+                    match evaluation {
+                        EvaluationKind::PersonalBest => self.record.personal_best_fitness = fitness,
+                        EvaluationKind::NewPosition => self.record.position_fitness = fitness,
+                    }
+                    out.push(Output::Evaluated {
+                        iteration,
+                        evaluation,
+                        fitness,
+                        samples,
+                    });
+                }
+                AdapterAction::Moved { iteration, missing } => {
+                    if !missing.is_empty() {
+                        out.push(Output::MovedWithout { iteration, missing });
+                    }
+                    // The new evaluation starts at the last sample; if that sample was
+                    // handled while waiting, it was not measured: measure it now.
+                    if refeed
+                        && let (Some(adapter), Some((t, intensity))) =
+                            (self.adapter.as_mut(), self.last_sample)
+                    {
+                        let follow = adapter.on_sample(t, intensity);
+                        queue.extend(follow);
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    fn assignment(
+        &self,
+        start_s: f64,
+        iteration: u64,
+        evaluation: EvaluationKind,
+        candidate: &[f64],
+    ) -> Result<SearchParameters, ParamError> {
+        let p = self.setup.ranges.scale(candidate)?;
+        Ok(SearchParameters {
+            valid_from: Time::from_nanos((start_s * 1e9).round() as i64),
+            duration_s: self.setup.effective_evaluation_s(),
+            iteration,
+            evaluation: match evaluation {
+                EvaluationKind::PersonalBest => 0,
+                EvaluationKind::NewPosition => 1,
+            },
+            step_size_m: p.step_size_m,
+            rl_range_m: p.rl_range_m,
+            cw_limit_rad: p.cw_limit_rad,
+            ccw_limit_rad: p.ccw_limit_rad,
+        })
+    }
+
+    fn broadcast(&self, m: &ParticleMessage) -> ParticleStateMsg {
+        ParticleStateMsg {
+            robot_id: m.robot_id as u32,
+            iteration: m.iteration,
+            personal_best: m.state.personal_best.clone(),
+            personal_best_fitness: m.state.personal_best_fitness,
+            personal_best_evaluations: m.state.personal_best_evaluations,
+            personal_best_evaluation_fitness: self.record.personal_best_fitness,
+            position_fitness: self.record.position_fitness,
+            evaluated_position: self.record.evaluated_position.clone(),
+            rejected_samples: self.record.rejected_samples,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{FitnessMeter, Swarm};
+    use rand::SeedableRng;
+    use rand_pcg::Pcg64Mcg;
+
+    const ROBOTS: usize = 4;
+    const SAMPLES: u64 = 5;
+
+    fn setup(robot_id: usize) -> AdapterSetup {
+        AdapterSetup {
+            robot_id,
+            swarm_size: ROBOTS,
+            neighbourhood: Neighbourhood::LBEST,
+            pso: PsoParams::default(),
+            ranges: ParamRanges::default(),
+            evaluation_s: SAMPLES as f64 * 0.064,
+            sample_period_s: 0.064,
+            max_intensity: 255.0,
+            neighbour_timeout_s: 5.0,
+        }
+    }
+
+    /// What robot `i` perceives at sample `k` running `p`: depends on the parameters and on
+    /// the sample, so a sample counted in the wrong evaluation changes the fitness.
+    fn intensity(i: usize, p: &SearchParameters, k: u64) -> f64 {
+        (100.0 * p.step_size_m
+            + 20.0 * p.rl_range_m
+            + 7.0 * p.cw_limit_rad
+            + 3.0 * p.ccw_limit_rad
+            + (k % 7) as f64 * 4.0
+            + i as f64)
+            .min(255.0)
+    }
+
+    fn stamp(k: u64) -> Time {
+        Time::from_nanos(k as i64 * 64_000_000)
+    }
+
+    fn rng(i: usize) -> Pcg64Mcg {
+        Pcg64Mcg::seed_from_u64(1000 + i as u64)
+    }
+
+    /// Particle states as the cores have them after `iterations`, with every broadcast
+    /// delivered after all robots handled the sample that produced it (so particles move on
+    /// neighbour messages, the path with the re-fed sample).
+    fn distributed(iterations: u64) -> Vec<(ParticleState, Vec<f64>)> {
+        let mut cores: Vec<_> = (0..ROBOTS)
+            .map(|i| AdapterCore::new(setup(i), rng(i)).unwrap())
+            .collect();
+        let mut assigned: Vec<Option<SearchParameters>> = vec![None; ROBOTS];
+        // The sample after the last evaluation ends it.
+        let total = iterations * 2 * SAMPLES;
+        for k in 0..=total {
+            let mut wire = Vec::new();
+            for (i, core) in cores.iter_mut().enumerate() {
+                // A sample shows where the parameters run so far have taken the robot: the
+                // first sample of an evaluation still reflects the previous parameters.
+                let params = assigned[i];
+                let value = params.map_or(0.0, |p| intensity(i, &p, k));
+                let outs = core.on_sample(stamp(k), value).unwrap();
+                for o in outs {
+                    match o {
+                        Output::Assign(a) => {
+                            assert_eq!(a.valid_from, stamp(k), "robot {i} at sample {k}");
+                            assigned[i] = Some(a);
+                        }
+                        Output::Broadcast(b) => wire.push(b),
+                        Output::MovedWithout { .. } => panic!("nobody is missing"),
+                        Output::Evaluated { samples, .. } => assert_eq!(samples, SAMPLES),
+                    }
+                }
+            }
+            for msg in &wire {
+                for (i, core) in cores.iter_mut().enumerate() {
+                    match core.on_neighbour(msg) {
+                        Ok(outs) => {
+                            for o in outs {
+                                if let Output::Assign(a) = o {
+                                    assert_eq!(a.valid_from, stamp(k));
+                                    assigned[i] = Some(a);
+                                }
+                            }
+                        }
+                        Err(Rejected::NotANeighbour(_)) => {}
+                        Err(e) => panic!("{e}"),
+                    }
+                }
+            }
+        }
+        cores
+            .iter()
+            .map(|c| {
+                let p = c.adapter().unwrap().particle();
+                (p.state(), p.position().to_vec())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn adapters_fed_over_a_network_match_the_in_process_swarm_bit_for_bit() {
+        // The reference: evaluation e covers samples [e·S, (e+1)·S) as in the in-process
+        // run, and its first sample still shows the previous parameters (as above).
+        let iterations = 4;
+        let (states, cores_positions): (Vec<_>, Vec<_>) =
+            distributed(iterations).into_iter().unzip();
+        let rngs = (0..ROBOTS).map(rng).collect();
+        let mut swarm =
+            Swarm::new(PsoParams::default(), Neighbourhood::LBEST, ROBOTS, rngs).unwrap();
+        let ranges = ParamRanges::default();
+        let to_msg = |x: &Vec<f64>| {
+            let p = ranges.scale(x).unwrap();
+            SearchParameters {
+                step_size_m: p.step_size_m,
+                rl_range_m: p.rl_range_m,
+                cw_limit_rad: p.cw_limit_rad,
+                ccw_limit_rad: p.ccw_limit_rad,
+                ..Default::default()
+            }
+        };
+        let mut previous: Vec<Option<SearchParameters>> = vec![None; ROBOTS];
+        let mut k0 = 0;
+        for _ in 0..iterations {
+            let fitness = |candidates: Vec<Vec<f64>>,
+                           k0: u64,
+                           previous: &mut Vec<Option<SearchParameters>>| {
+                (0..ROBOTS)
+                    .map(|i| {
+                        let p = to_msg(&candidates[i]);
+                        let mut m = FitnessMeter::new(255.0).unwrap();
+                        for k in k0..k0 + SAMPLES {
+                            let run = if k == k0 { previous[i] } else { Some(p) };
+                            m.record(run.map_or(0.0, |r| intensity(i, &r, k)));
+                        }
+                        previous[i] = Some(p);
+                        m.fitness().unwrap()
+                    })
+                    .collect::<Vec<f64>>()
+            };
+            let pb = fitness(swarm.evaluation_personal_bests(), k0, &mut previous);
+            let pos = fitness(swarm.evaluation_positions(), k0 + SAMPLES, &mut previous);
+            swarm.step(&pb, &pos).unwrap();
+            k0 += 2 * SAMPLES;
+        }
+        for (i, s) in states.iter().enumerate() {
+            assert_eq!(*s, swarm.particles()[i].state(), "particle {i}");
+            assert_eq!(
+                cores_positions[i],
+                swarm.particles()[i].position(),
+                "particle {i}"
+            );
+        }
+    }
+}

@@ -1,0 +1,156 @@
+//! The adapter node's DDS shell: one ros2-client node `<ns>/pso_adapter`, its endpoints,
+//! and the loop that feeds [`AdapterCore`].
+
+use epuck_interfaces::dds::{self as shared, DdsError, WarnCounter, dds};
+use epuck_interfaces::msg::epuck::{ParticleState, SearchParameters};
+use epuck_interfaces::msg::sensor_msgs::Illuminance;
+use epuck_interfaces::seeds::{Stream, derive};
+use futures::StreamExt;
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+use ros2_client::{Context, NodeName, NodeOptions, Publisher};
+use serde::Serialize;
+use tokio::sync::watch;
+
+use super::core::{AdapterCore, Output};
+use super::settings::{NEIGHBOURHOOD_TOPIC, NODE_NAME, Settings};
+use crate::{EvaluationKind, Rejected};
+
+/// What an adapter node did, printed at exit.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Summary {
+    pub robot_id: usize,
+    pub samples: u64,
+    pub evaluations: u64,
+    /// Iterations completed (particle moved).
+    pub iterations: u64,
+    /// Moves made without some neighbours' states (timeout).
+    pub incomplete_moves: u64,
+    pub neighbour_states_used: u64,
+    pub rejected_neighbour_states: u64,
+    pub malformed_messages: u64,
+    pub write_errors: u64,
+}
+
+/// Run the node in `context` until `stop` turns true (or its sender is dropped).
+pub async fn run(
+    context: Context,
+    settings: Settings,
+    mut stop: watch::Receiver<bool>,
+) -> Result<Summary, DdsError> {
+    let who = format!("{}/{NODE_NAME}", settings.namespace);
+    let ns = settings.namespace.as_str();
+    let mut node = context
+        .new_node(
+            NodeName::new(ns, NODE_NAME).map_err(dds("node name"))?,
+            NodeOptions::new()
+                .enable_rosout(false)
+                .start_parameter_services(false),
+        )
+        .map_err(dds("create node"))?;
+    let qos = shared::reliable(10);
+    let reader_qos = shared::reliable_reader(10);
+    // Particle states of up to 50 neighbours may arrive at once.
+    let states_qos = shared::reliable_reader(64);
+    let intensity = shared::subscription::<Illuminance>(&mut node, ns, "intensity", &reader_qos)?;
+    let assign: Publisher<SearchParameters> =
+        shared::publisher(&mut node, ns, "search_parameters", &qos)?;
+    let (topic_ns, topic_base) = NEIGHBOURHOOD_TOPIC;
+    let states_out: Publisher<ParticleState> =
+        shared::publisher(&mut node, topic_ns, topic_base, &qos)?;
+    let states_in =
+        shared::subscription::<ParticleState>(&mut node, topic_ns, topic_base, &states_qos)?;
+
+    let rng = Pcg64Mcg::seed_from_u64(derive(
+        settings.seed,
+        Stream::Particle,
+        settings.setup.robot_id as u64,
+    ));
+    let mut core = AdapterCore::new(settings.setup.clone(), rng).map_err(DdsError::Dds)?;
+    let mut summary = Summary {
+        robot_id: settings.setup.robot_id,
+        ..Summary::default()
+    };
+    let mut malformed = WarnCounter::default();
+    let mut rejected = WarnCounter::default();
+    let mut write = WarnCounter::default();
+    let mut samples = Box::pin(intensity.async_stream());
+    let mut states = Box::pin(states_in.async_stream());
+
+    let carry_out = |outs: Vec<Output>, summary: &mut Summary, write: &mut WarnCounter| {
+        for o in outs {
+            match o {
+                Output::Assign(a) => {
+                    if let Err(e) = assign.publish(a) {
+                        write.warn(&who, || format!("search_parameters: {e:?}"));
+                    }
+                }
+                Output::Broadcast(b) => {
+                    if let Err(e) = states_out.publish(b) {
+                        write.warn(&who, || format!("particle state: {e:?}"));
+                    }
+                }
+                Output::Evaluated { evaluation, .. } => {
+                    summary.evaluations += 1;
+                    if evaluation == EvaluationKind::NewPosition {
+                        summary.iterations += 1;
+                    }
+                }
+                Output::MovedWithout { iteration, missing } => {
+                    summary.incomplete_moves += 1;
+                    eprintln!(
+                        "[{who}] iteration {iteration}: moved without the states of robots {missing:?} (neighbour timeout)"
+                    );
+                }
+            }
+        }
+    };
+    if *stop.borrow() {
+        return Ok(summary);
+    }
+    loop {
+        tokio::select! {
+            changed = stop.changed() => {
+                if changed.is_err() || *stop.borrow() {
+                    break;
+                }
+            }
+            item = samples.next() => {
+                let Some(item) = item else { break };
+                match item {
+                    Ok((m, _info)) => {
+                        summary.samples += 1;
+                        match core.on_sample(m.header.stamp, m.illuminance) {
+                            Ok(outs) => carry_out(outs, &mut summary, &mut write),
+                            Err(e) => return Err(DdsError::Dds(format!("adapter: {e}"))),
+                        }
+                    }
+                    Err(e) => malformed.warn(&who, || format!("intensity dropped: {e}")),
+                }
+            }
+            item = states.next() => {
+                let Some(item) = item else { break };
+                match item {
+                    Ok((m, _info)) => match core.on_neighbour(&m) {
+                        Ok(outs) => {
+                            summary.neighbour_states_used += 1;
+                            carry_out(outs, &mut summary, &mut write);
+                        }
+                        Err(Rejected::NotANeighbour(_)) => {}
+                        Err(e) => {
+                            summary.rejected_neighbour_states += 1;
+                            rejected.warn(&who, || format!(
+                                "particle state of robot {} (iteration {}) rejected: {e}",
+                                m.robot_id, m.iteration
+                            ));
+                        }
+                    },
+                    Err(e) => malformed.warn(&who, || format!("particle state dropped: {e}")),
+                }
+            }
+        }
+    }
+    summary.malformed_messages = malformed.count;
+    summary.write_errors = write.count;
+    Ok(summary)
+}
