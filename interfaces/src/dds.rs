@@ -48,6 +48,17 @@ pub fn reliable_reader(depth: usize) -> QosProfile {
     }
 }
 
+/// Reliable, transient local, keep last 1 (ROS's "latched" topics): a reader that matches
+/// late still gets the last sample. For state that is published rarely and must not be
+/// missed at start-up (an adapter's parameter assignment).
+pub fn latched() -> QosProfile {
+    QosProfile {
+        durability: Durability::TransientLocal,
+        history: History::KeepLast { depth: 1 },
+        ..reliable_reader(1)
+    }
+}
+
 pub fn type_name<M: RosMessageType>() -> MessageTypeName {
     MessageTypeName::new(M::PACKAGE, M::NAME)
 }

@@ -68,6 +68,15 @@ struct LaunchArgs {
     /// Longest wait, in wall seconds, for every robot to connect before the first step.
     #[arg(long, default_value_t = 60.0)]
     start_timeout_s: f64,
+    /// Once every robot is connected, wait this many wall seconds more before the first
+    /// step, so that tools started beside the launch (rclpy scripts, RViz) discover the
+    /// topics and miss nothing.
+    #[arg(long, default_value_t = 0.0)]
+    start_after_s: f64,
+    /// Let the search nodes offer the ROS parameter services (`ros2 param`, rclpy
+    /// parameter clients). Off by default: 13 more DDS endpoints per robot slow the run.
+    #[arg(long)]
+    parameter_services: bool,
 }
 
 #[derive(Debug, Args)]
@@ -77,6 +86,8 @@ struct RobotArgs {
     config: PathBuf,
     #[arg(long)]
     robot_id: usize,
+    #[arg(long)]
+    parameter_services: bool,
 }
 
 /// The options every run of an adaptation shares (`adapt` and `reproduce`): flags override
@@ -187,7 +198,7 @@ pub fn main() -> Result<()> {
                 .with_context(|| format!("reading {}", args.config.display()))?;
             let config = AdaptationConfig::from_toml(&text)
                 .with_context(|| format!("in {}", args.config.display()))?;
-            crate::launch::run_robot(&config, args.robot_id)
+            crate::launch::run_robot(&config, args.robot_id, args.parameter_services)
         }
     }
 }
@@ -214,9 +225,11 @@ fn launch(args: &LaunchArgs) -> Result<()> {
         force: args.common.force,
         quiet: args.common.quiet,
         processes: args.processes,
+        parameter_services: args.parameter_services,
         stepping: Stepping {
             lockstep_timeout: Duration::from_millis(args.lockstep_timeout_ms),
             start_timeout: seconds("--start-timeout-s", args.start_timeout_s)?,
+            start_delay: seconds("--start-after-s", args.start_after_s)?,
         },
     };
     let r = crate::launch::run(&config, &options)?;

@@ -118,7 +118,7 @@ fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsErr
                 &mut node,
                 ns,
                 "search_parameters",
-                &reader_qos,
+                &shared::latched(),
             )?),
             ParameterSource::Fixed => None,
         },
@@ -137,13 +137,18 @@ pub async fn run(
 ) -> Result<Summary, DdsError> {
     let who = format!("{}/{NODE_NAME}", settings.namespace);
     let mut e = endpoints(&context, &settings)?;
-    let spinner = e.node.spinner().map_err(dds("spinner"))?;
-    let spinner_who = who.clone();
-    tokio::task::spawn_local(async move {
-        if let Err(err) = spinner.spin().await {
-            eprintln!("[{spinner_who}] spinner stopped: {err:?}");
-        }
-    });
+    // The spinner serves the parameter services (and follows /clock, which this node does
+    // not use: observations carry their own stamps). Without the services it is not run:
+    // its readers would cost every participant's event loop on every /clock sample.
+    if settings.parameter_services {
+        let spinner = e.node.spinner().map_err(dds("spinner"))?;
+        let spinner_who = who.clone();
+        tokio::task::spawn_local(async move {
+            if let Err(err) = spinner.spin().await {
+                eprintln!("[{spinner_who}] spinner stopped: {err:?}");
+            }
+        });
+    }
     let rng = Pcg64Mcg::seed_from_u64(derive(
         settings.seed,
         Stream::Controller,

@@ -205,6 +205,12 @@ pub struct Settings {
     /// reader for the robot to count as connected (`--wait-for-robots`). Empty: `odom` or
     /// `observation`.
     pub start_readers: Vec<String>,
+    /// Set to `true` once every DDS entity of the node exists (a launcher starts the
+    /// robots' nodes after that, so endpoints are not all created at once).
+    pub ready: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    /// After the start wait, wait this much longer before step 0 (time for external tools,
+    /// e.g. an rclpy echo, to discover the topics).
+    pub start_delay: Duration,
     pub domain_id: u16,
     /// Keys of the configuration file that the simulator ignored.
     pub ignored_keys: Vec<String>,
@@ -326,6 +332,8 @@ impl Settings {
             summary_json: args.summary_json,
             publish_unread: args.publish_unread,
             start_readers: Vec::new(),
+            ready: None,
+            start_delay: Duration::ZERO,
             domain_id: domain_id_from(ros_domain_id)?,
             ignored_keys: file.ignored.keys().cloned().collect(),
             world,

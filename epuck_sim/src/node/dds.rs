@@ -52,6 +52,8 @@ const RTF_WINDOW: Duration = Duration::from_secs(1);
 /// Most samples read from one `cmd_vel` reader per step outside the wait (a flood cannot
 /// stall the loop; the rest are read next step).
 const MAX_DRAIN: usize = 64;
+/// How long the writers are kept after the last step of a run with `--steps`.
+const LINGER: Duration = Duration::from_millis(500);
 /// How many of each kind of warning are printed before they are only counted.
 const WARN_LIMIT: u64 = 10;
 
@@ -429,6 +431,9 @@ async fn run_async(
         });
     }
     let setup_s = started.elapsed().as_secs_f64();
+    if let Some(ready) = &settings.ready {
+        ready.store(true, Ordering::Release);
+    }
     eprintln!(
         "[epuck_sim] {n} robots under {}_<i>, domain {}, {:?} mode, {} topics, ready after {:.2} s",
         settings.namespace_prefix,
@@ -484,6 +489,9 @@ async fn run_async(
                 }
             }
         }
+    }
+    if !settings.start_delay.is_zero() {
+        tokio::time::sleep(settings.start_delay).await;
     }
     summary.start_wait_s = wait_started.elapsed().as_secs_f64();
     links.refresh(&context, &node, &robots);
@@ -670,6 +678,12 @@ async fn run_async(
     }
 
     let wall = loop_started.elapsed().as_secs_f64();
+    // Keep the writers a moment after the last step: dropping a reliable writer right after
+    // its last write can lose that sample for readers in other processes (the last
+    // intensity sample ends the adapters' last evaluation).
+    if !summary.interrupted {
+        tokio::time::sleep(LINGER).await;
+    }
     let c = board.counters();
     summary.steps = session.world().steps();
     summary.sim_time_s = session.world().time_s();

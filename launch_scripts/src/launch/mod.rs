@@ -45,6 +45,8 @@ pub struct LaunchOptions {
     pub quiet: bool,
     pub processes: Processes,
     pub stepping: Stepping,
+    /// Search nodes offer the ROS parameter services.
+    pub parameter_services: bool,
 }
 
 /// Totals over the robots' nodes (one-process launches; per-robot processes log their own).
@@ -110,7 +112,26 @@ pub fn run(config: &AdaptationConfig, options: &LaunchOptions) -> Result<LaunchR
         }
     }
 
-    // The robots first, so that they are there when the simulator looks for them.
+    // The simulator steps on a thread of its own (its loop is busy; the robots' nodes and
+    // the monitor share this thread).
+    let mut sim_settings = plan::sim_settings(config, domain_id, options.stepping)?;
+    let sim_ready = Arc::new(AtomicBool::new(false));
+    sim_settings.ready = Some(Arc::clone(&sim_ready));
+    let sim_stop = Arc::new(AtomicBool::new(false));
+    let sim = {
+        let context = context.clone();
+        let stop = Arc::clone(&sim_stop);
+        std::thread::Builder::new()
+            .name("epuck_sim".into())
+            .spawn(move || epuck_sim::node::run_with_context(context, sim_settings, stop))
+            .context("starting the simulator thread")?
+    };
+
+    // Then the robots, once the simulator's endpoints exist.
+    while !sim_ready.load(Ordering::Acquire) && !sim.is_finished() {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+
     let mut children = Vec::new();
     let (stop_tx, stop_rx) = watch::channel(false);
     let runtime = tokio::runtime::Builder::new_current_thread()
@@ -123,7 +144,7 @@ pub fn run(config: &AdaptationConfig, options: &LaunchOptions) -> Result<LaunchR
     match options.processes {
         Processes::One => {
             for i in 0..n {
-                let s = plan::search_settings(config, i, domain_id);
+                let s = plan::search_settings(config, i, domain_id, options.parameter_services);
                 let a = plan::adapter_settings(config, i, domain_id)?;
                 search_tasks.push(local.spawn_local(epuck_search::node::dds::run(
                     context.clone(),
@@ -144,23 +165,16 @@ pub fn run(config: &AdaptationConfig, options: &LaunchOptions) -> Result<LaunchR
             let exe = std::env::current_exe().context("locating the swarm executable")?;
             let config_file = options.out.join(RunRecorder::CONFIG_TOML);
             for i in 0..n {
-                children.push(spawn_robot(&exe, &config_file, i, &logs)?);
+                children.push(spawn_robot(
+                    &exe,
+                    &config_file,
+                    i,
+                    &logs,
+                    options.parameter_services,
+                )?);
             }
         }
     }
-
-    // The simulator steps on a thread of its own (its loop is busy; the robots' nodes and
-    // the monitor share this thread).
-    let sim_settings = plan::sim_settings(config, domain_id, options.stepping)?;
-    let sim_stop = Arc::new(AtomicBool::new(false));
-    let sim = {
-        let context = context.clone();
-        let stop = Arc::clone(&sim_stop);
-        std::thread::Builder::new()
-            .name("epuck_sim".into())
-            .spawn(move || epuck_sim::node::run_with_context(context, sim_settings, stop))
-            .context("starting the simulator thread")?
-    };
 
     let bar = if options.quiet {
         ProgressBar::hidden()
@@ -399,17 +413,28 @@ async fn watch_run(
     })
 }
 
-fn spawn_robot(exe: &Path, config: &Path, i: usize, logs: &Path) -> Result<Child> {
+fn spawn_robot(
+    exe: &Path,
+    config: &Path,
+    i: usize,
+    logs: &Path,
+    parameter_services: bool,
+) -> Result<Child> {
     let log = logs.join(format!("robot_{i}.log"));
     let file =
         std::fs::File::create(&log).with_context(|| format!("creating {}", log.display()))?;
     let err = file.try_clone()?;
-    Command::new(exe)
+    let mut command = Command::new(exe);
+    command
         .arg("robot")
         .arg("--config")
         .arg(config)
         .arg("--robot-id")
-        .arg(i.to_string())
+        .arg(i.to_string());
+    if parameter_services {
+        command.arg("--parameter-services");
+    }
+    command
         .stdin(Stdio::null())
         .stdout(file)
         .stderr(err)
@@ -436,7 +461,11 @@ fn stop_child(c: &mut Child) {
 
 /// `swarm robot`: one robot's search and adapter nodes in a participant of their own (what
 /// `--processes per-robot` starts). Runs until SIGINT or SIGTERM.
-pub fn run_robot(config: &AdaptationConfig, robot_id: usize) -> Result<()> {
+pub fn run_robot(
+    config: &AdaptationConfig,
+    robot_id: usize,
+    parameter_services: bool,
+) -> Result<()> {
     config.validate()?;
     if robot_id >= config.world.robots {
         bail!(
@@ -454,7 +483,7 @@ pub fn run_robot(config: &AdaptationConfig, robot_id: usize) -> Result<()> {
         let _ = stop_tx.send(true);
     })
     .context("installing the signal handler")?;
-    let search = plan::search_settings(config, robot_id, domain_id);
+    let search = plan::search_settings(config, robot_id, domain_id, parameter_services);
     let adapter = plan::adapter_settings(config, robot_id, domain_id)?;
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_time()

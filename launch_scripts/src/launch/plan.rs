@@ -28,6 +28,8 @@ pub struct Stepping {
     pub lockstep_timeout: Duration,
     /// Longest wait for every robot to be connected before step 0.
     pub start_timeout: Duration,
+    /// Then wait this much longer (for external tools to discover the topics).
+    pub start_delay: Duration,
 }
 
 /// The simulator node's settings for `config`: the world seed derived as the in-process
@@ -56,6 +58,7 @@ pub fn sim_settings(
     s.start_readers = vec!["observation".into(), "intensity".into()];
     s.start_timeout = stepping.start_timeout;
     s.lockstep_timeout = stepping.lockstep_timeout;
+    s.start_delay = stepping.start_delay;
     s.progress_every = None;
     Ok(s)
 }
@@ -66,10 +69,13 @@ fn namespace(i: usize) -> String {
 }
 
 /// Search node `i`: the run's controller settings, parameters from its adapter.
+/// `parameter_services`: offer the ROS parameter services (`ros2 param`); they add 13
+/// DDS endpoints per node, which slows a one-participant launch (BENCHMARKS.md).
 pub fn search_settings(
     config: &AdaptationConfig,
     i: usize,
     domain_id: u16,
+    parameter_services: bool,
 ) -> epuck_search::node::Settings {
     epuck_search::node::Settings {
         robot_id: i,
@@ -79,7 +85,7 @@ pub fn search_settings(
         source: ParameterSource::Adapter,
         seed: config.seed,
         parameter_wait: Duration::from_secs(1),
-        parameter_services: true,
+        parameter_services,
         domain_id,
     }
 }
@@ -165,6 +171,7 @@ mod tests {
         let stepping = Stepping {
             lockstep_timeout: Duration::from_millis(200),
             start_timeout: Duration::from_secs(30),
+            start_delay: Duration::ZERO,
         };
         let s = sim_settings(&c, 3, stepping).unwrap();
         assert_eq!(s.steps, Some(125 * 2 * 3));
@@ -174,7 +181,10 @@ mod tests {
         let a = adapter_settings(&c, 2, 0).unwrap();
         assert_eq!(a.namespace, "/epuck_2");
         assert_eq!(a.setup.swarm_size, 4);
-        assert_eq!(search_settings(&c, 2, 0).controller, c.controller_config());
+        assert_eq!(
+            search_settings(&c, 2, 0, false).controller,
+            c.controller_config()
+        );
         let p = plan(&c);
         assert_eq!(p.len(), 1 + 2 * 4);
         assert_eq!(p[1].namespace, "/epuck_0");

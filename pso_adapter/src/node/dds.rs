@@ -54,7 +54,7 @@ pub async fn run(
     let states_qos = shared::reliable_reader(64);
     let intensity = shared::subscription::<Illuminance>(&mut node, ns, "intensity", &reader_qos)?;
     let assign: Publisher<SearchParameters> =
-        shared::publisher(&mut node, ns, "search_parameters", &qos)?;
+        shared::publisher(&mut node, ns, "search_parameters", &shared::latched())?;
     let (topic_ns, topic_base) = NEIGHBOURHOOD_TOPIC;
     let states_out: Publisher<ParticleState> =
         shared::publisher(&mut node, topic_ns, topic_base, &qos)?;
