@@ -9,10 +9,11 @@
     emitting targets. The executable epuck_sim_node owns the world and /clock and speaks the
     cyberbotics epuck_ros2 driver's topics per robot (odom, ps0..ps7, cmd_vel) plus intensity,
     relative_localisation, /swarm/status and /swarm/markers; lockstep or real-time stepping.
-    A Rust package built by colcon-ros-cargo; the node needs the cargo feature "ros"
-    (colcon build --cargo-args --features ros).
+    A Rust package built by colcon-ros-cargo; the node needs the cargo feature "ros", given
+    to this package only as the colcon argument cargo-args [--features, ros] (colcon.meta or
+    colcon.pkg, read by colcon-metadata): other packages have no such feature.
   </description>
-  <maintainer email="maintainer@example.invalid">epuck adaptive search maintainers</maintainer>
+  <maintainer email="team@example.invalid">e-puck swarm team</maintainer>
   <license>Apache-2.0</license>
 
   <depend>epuck_interfaces</depend>

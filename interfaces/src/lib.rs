@@ -9,6 +9,8 @@
 //!   conversions to and from [`robot`]'s types.
 //! - `dds` (feature `ros`): QoS, endpoint creation and warnings shared by the node shells.
 //! - [`naming`]: robot namespaces and `ROS_DOMAIN_ID`, the same for every node.
+//! - `ros_args` (feature `ros`): the `--ros-args` a ROS 2 launcher appends, and parameter
+//!   YAML files.
 //! - [`seeds`]: how every random stream of a run is derived from its master seed, so the
 //!   in-process run and the ROS 2 nodes (each deriving its own streams) draw the same numbers.
 
@@ -17,4 +19,6 @@ pub mod dds;
 pub mod msg;
 pub mod naming;
 pub mod robot;
+#[cfg(feature = "ros")]
+pub mod ros_args;
 pub mod seeds;

@@ -37,7 +37,14 @@ pub use settings::{Args, NODE_NAME, SearchFileConfig, Settings};
 
 /// The binary's entry point.
 pub fn main() -> ExitCode {
-    let args = Args::parse();
+    let (own, ros) = match epuck_interfaces::ros_args::split(std::env::args_os()) {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("epuck_search_node: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let args = Args::parse_from(own);
     let file = match &args.config {
         Some(path) => match SearchFileConfig::load(path) {
             Ok(f) => f,
@@ -49,7 +56,9 @@ pub fn main() -> ExitCode {
         None => SearchFileConfig::default(),
     };
     let domain = std::env::var("ROS_DOMAIN_ID").ok();
-    let settings = match Settings::resolve(&args, &file, domain.as_deref()) {
+    let settings = match Settings::resolve(&args, &file, domain.as_deref())
+        .and_then(|s| s.with_ros_args(&ros))
+    {
         Ok(s) => s,
         Err(e) => {
             eprintln!("epuck_search_node: {e}");

@@ -171,6 +171,47 @@ impl Settings {
     }
 }
 
+impl Settings {
+    /// Apply what `ros2 launch` / `ros2 run` passed: the namespace (`__ns`) and the four
+    /// search parameters from parameter files and `-p` (`use_sim_time` is accepted and has
+    /// no effect: observations carry their own stamps). Other parameter names are errors.
+    pub fn with_ros_args(
+        mut self,
+        ros: &epuck_interfaces::ros_args::RosArgs,
+    ) -> Result<Self, String> {
+        ros.check_node_name(NODE_NAME)?;
+        if let Some(ns) = &ros.namespace {
+            self.namespace = format!("/{}", ns.trim_matches('/'));
+        }
+        let mut p = self.initial.to_array();
+        for (name, value) in ros.parameters(&self.namespace, NODE_NAME)? {
+            if name == "use_sim_time" {
+                continue;
+            }
+            let k = crate::PARAM_NAMES
+                .iter()
+                .position(|n| *n == name)
+                .ok_or_else(|| {
+                    format!(
+                        "unknown ROS parameter {name:?} (this node has {})",
+                        crate::PARAM_NAMES.join(", ")
+                    )
+                })?;
+            p[k] = value
+                .as_f64()
+                .ok_or_else(|| format!("ROS parameter {name} must be a number, got {value:?}"))?;
+        }
+        self.initial = SearchParams {
+            step_size_m: p[0],
+            rl_range_m: p[1],
+            cw_limit_rad: p[2],
+            ccw_limit_rad: p[3],
+        };
+        self.initial.validate().map_err(|e| e.to_string())?;
+        Ok(self)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -205,6 +246,44 @@ mod tests {
                 .unwrap_err()
                 .contains("namespace")
         );
+    }
+
+    #[test]
+    fn ros_arguments_set_namespace_and_parameters() {
+        let (own, ros) = epuck_interfaces::ros_args::split(
+            [
+                "n",
+                "--robot-id",
+                "3",
+                "--ros-args",
+                "-r",
+                "__ns:=/lab_3",
+                "-p",
+                "step_size_m:=0.2",
+                "-p",
+                "use_sim_time:=true",
+            ]
+            .map(std::ffi::OsString::from),
+        )
+        .unwrap();
+        let a = Args::try_parse_from(own).unwrap();
+        let s = Settings::resolve(&a, &SearchFileConfig::default(), None)
+            .unwrap()
+            .with_ros_args(&ros)
+            .unwrap();
+        assert_eq!(s.namespace, "/lab_3");
+        assert_eq!(s.initial.step_size_m, 0.2);
+        let (_, bad) = epuck_interfaces::ros_args::split(
+            ["n", "--ros-args", "-p", "gain:=2"].map(std::ffi::OsString::from),
+        )
+        .unwrap();
+        let s = Settings::resolve(&a, &SearchFileConfig::default(), None).unwrap();
+        assert!(s.clone().with_ros_args(&bad).unwrap_err().contains("gain"));
+        let (_, nan) = epuck_interfaces::ros_args::split(
+            ["n", "--ros-args", "-p", "rl_range_m:=-1.0"].map(std::ffi::OsString::from),
+        )
+        .unwrap();
+        assert!(s.with_ros_args(&nan).is_err());
     }
 
     #[test]

@@ -158,12 +158,25 @@ pub struct Args {
     /// `--start-timeout-s`.
     #[arg(long, default_value_t = 0)]
     pub wait_for_robots: usize,
+    /// With `--wait-for-robots`: per-robot topics that must have a reader for a robot to
+    /// count as connected, e.g. `observation,intensity` (a search node and an adapter);
+    /// default: `odom` or `observation`.
+    #[arg(long, value_delimiter = ',', value_name = "TOPICS")]
+    pub wait_for_readers: Vec<String>,
     /// Longest wait for `--wait-for-robots`, in wall seconds.
     #[arg(long, default_value_t = 30.0)]
     pub start_timeout_s: f64,
     /// Stop after this many steps (default: run until interrupted).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "iterations")]
     pub steps: Option<u64>,
+    /// Stop after this many PSO iterations (`iterations × evaluations_per_iteration ×
+    /// steps per evaluation` steps), as `swarm launch --iterations` does.
+    #[arg(long)]
+    pub iterations: Option<u64>,
+    /// The run's master seed: the world seed is derived from it as the in-process run and
+    /// `swarm launch` derive it (instead of `--seed`, which is the world seed itself).
+    #[arg(long, conflicts_with = "seed")]
+    pub master_seed: Option<u64>,
     /// Print a progress line to stderr every this many wall seconds (0: never).
     #[arg(long, default_value_t = 5.0)]
     pub progress_s: f64,
@@ -314,7 +327,12 @@ impl Settings {
             )));
         }
         Ok(Self {
-            seed: args.seed.or(file.seed).unwrap_or(1),
+            seed: match args.master_seed {
+                Some(m) => {
+                    epuck_interfaces::seeds::derive(m, epuck_interfaces::seeds::Stream::World, 0)
+                }
+                None => args.seed.or(file.seed).unwrap_or(1),
+            },
             steps_per_evaluation,
             evaluations_per_iteration: file.evaluations_per_iteration,
             between_evaluations: file.between_evaluations,
@@ -327,11 +345,43 @@ impl Settings {
             answers_by: args.answers_by,
             wait_for_robots: args.wait_for_robots,
             start_timeout,
-            steps: args.steps,
+            steps: match args.iterations {
+                Some(k) => Some(
+                    k.checked_mul(u64::from(file.evaluations_per_iteration) * steps_per_evaluation)
+                        .ok_or_else(|| ConfigError::Invalid("--iterations is too large".into()))?,
+                ),
+                None => args.steps,
+            },
             progress_every: (!progress.is_zero()).then_some(progress),
             summary_json: args.summary_json,
             publish_unread: args.publish_unread,
-            start_readers: Vec::new(),
+            start_readers: {
+                const KNOWN: [&str; 12] = [
+                    "odom",
+                    "intensity",
+                    "ps0",
+                    "ps1",
+                    "ps2",
+                    "ps3",
+                    "ps4",
+                    "ps5",
+                    "ps6",
+                    "ps7",
+                    "relative_localisation",
+                    "observation",
+                ];
+                if let Some(bad) = args
+                    .wait_for_readers
+                    .iter()
+                    .find(|t| !KNOWN.contains(&t.as_str()))
+                {
+                    return Err(ConfigError::Invalid(format!(
+                        "--wait-for-readers: {bad:?} is not a per-robot topic of the simulator ({})",
+                        KNOWN.join(", ")
+                    )));
+                }
+                args.wait_for_readers.clone()
+            },
             ready: None,
             start_delay: Duration::ZERO,
             domain_id: domain_id_from(ros_domain_id)?,

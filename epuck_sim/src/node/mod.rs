@@ -75,9 +75,41 @@ use clap::Parser;
 pub use config::{Args, Mode, Settings, SimFileConfig};
 pub use dds::{NodeError, Summary, run, run_with_context};
 
+/// The simulator is `/epuck_sim` with no ROS parameters (its settings are flags and the
+/// configuration file): refuse what `--ros-args` cannot mean for it.
+fn check_ros_args(ros: &epuck_interfaces::ros_args::RosArgs) -> Result<(), String> {
+    ros.check_node_name("epuck_sim")?;
+    if ros
+        .namespace
+        .as_deref()
+        .is_some_and(|n| !n.trim_matches('/').is_empty())
+    {
+        return Err("the simulator runs in the root namespace (robots are /<prefix>_<i>: --namespace-prefix)".into());
+    }
+    for (name, _) in ros.parameters("/", "epuck_sim")? {
+        if name != "use_sim_time" {
+            return Err(format!(
+                "epuck_sim_node has no ROS parameter {name:?}: use its flags or --config"
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The binary's entry point: parse flags, read the file and `ROS_DOMAIN_ID`, run.
 pub fn main() -> ExitCode {
-    let args = Args::parse();
+    let (own, ros) = match epuck_interfaces::ros_args::split(std::env::args_os()) {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("epuck_sim_node: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if let Err(e) = check_ros_args(&ros) {
+        eprintln!("epuck_sim_node: {e}");
+        return ExitCode::from(2);
+    }
+    let args = Args::parse_from(own);
     let file = match &args.config {
         Some(path) => match SimFileConfig::load(path) {
             Ok(f) => f,

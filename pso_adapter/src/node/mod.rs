@@ -28,7 +28,14 @@ pub use settings::{AdapterFileConfig, Args, NEIGHBOURHOOD_TOPIC, NODE_NAME, Sett
 
 /// The binary's entry point.
 pub fn main() -> ExitCode {
-    let args = Args::parse();
+    let (own, ros) = match epuck_interfaces::ros_args::split(std::env::args_os()) {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("pso_adapter_node: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let args = Args::parse_from(own);
     let file = match &args.config {
         Some(path) => match AdapterFileConfig::load(path) {
             Ok(f) => f,
@@ -40,7 +47,9 @@ pub fn main() -> ExitCode {
         None => AdapterFileConfig::default(),
     };
     let domain = std::env::var("ROS_DOMAIN_ID").ok();
-    let settings = match Settings::resolve(&args, &file, domain.as_deref()) {
+    let settings = match Settings::resolve(&args, &file, domain.as_deref())
+        .and_then(|s| s.with_ros_args(&ros))
+    {
         Ok(s) => s,
         Err(e) => {
             eprintln!("pso_adapter_node: {e}");

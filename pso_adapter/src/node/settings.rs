@@ -157,6 +157,29 @@ impl Settings {
     }
 }
 
+impl Settings {
+    /// Apply what `ros2 launch` / `ros2 run` passed: the namespace (`__ns`). The node has no
+    /// ROS parameters (its settings are flags and the configuration file); any parameter
+    /// but `use_sim_time` is an error rather than silently ignored.
+    pub fn with_ros_args(
+        mut self,
+        ros: &epuck_interfaces::ros_args::RosArgs,
+    ) -> Result<Self, String> {
+        ros.check_node_name(NODE_NAME)?;
+        if let Some(ns) = &ros.namespace {
+            self.namespace = format!("/{}", ns.trim_matches('/'));
+        }
+        for (name, _) in ros.parameters(&self.namespace, NODE_NAME)? {
+            if name != "use_sim_time" {
+                return Err(format!(
+                    "pso_adapter_node has no ROS parameter {name:?}: use its flags or --config"
+                ));
+            }
+        }
+        Ok(self)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

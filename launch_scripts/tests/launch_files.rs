@@ -1,0 +1,155 @@
+//! The ROS 2 launch file and parameter YAML (for users with a ROS 2 install) against the
+//! launcher: the same executables, node names, namespaces, flags and parameters as
+//! `swarm launch` ([`launch_scripts::launch::plan`]). No DDS.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::PathBuf;
+
+use clap::CommandFactory;
+use epuck_interfaces::ros_args::params_from_yaml;
+use launch_scripts::experiment::AdaptationConfig;
+use launch_scripts::launch::plan::{self, NAMESPACE_PREFIX};
+
+fn read(rel: &str) -> String {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(rel);
+    std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// The `Node(...)` calls of the launch file: (package, executable, name) and the
+/// `--flags` in each call's text.
+fn launch_nodes(text: &str) -> Vec<((String, String, String), BTreeSet<String>)> {
+    let field = |chunk: &str, key: &str| -> String {
+        let start = chunk
+            .find(&format!("{key}=\""))
+            .unwrap_or_else(|| panic!("no {key}= in {chunk}"))
+            + key.len()
+            + 2;
+        chunk[start..start + chunk[start..].find('"').unwrap()].to_string()
+    };
+    text.split("Node(")
+        .skip(1)
+        .map(|chunk| {
+            let chunk = &chunk[..chunk.find("))").unwrap_or(chunk.len())];
+            let flags = chunk
+                .split('"')
+                .filter(|s| s.starts_with("--"))
+                .map(str::to_string)
+                .collect();
+            (
+                (
+                    field(chunk, "package"),
+                    field(chunk, "executable"),
+                    field(chunk, "name"),
+                ),
+                flags,
+            )
+        })
+        .collect()
+}
+
+fn long_flags(cmd: clap::Command) -> BTreeSet<String> {
+    cmd.get_arguments()
+        .filter_map(|a| a.get_long())
+        .map(|l| format!("--{l}"))
+        .collect()
+}
+
+#[test]
+fn the_launch_file_starts_the_launchers_nodes_with_flags_the_binaries_have() {
+    let text = read("launch/swarm.launch.py");
+    let config = AdaptationConfig::default();
+    let planned: BTreeSet<(String, String, String)> = plan::plan(&config)
+        .iter()
+        .map(|n| (n.package.into(), n.executable.into(), n.name.into()))
+        .collect();
+    let nodes = launch_nodes(&text);
+    let launched: BTreeSet<_> = nodes.iter().map(|(k, _)| k.clone()).collect();
+    assert_eq!(launched, planned, "launch file vs plan");
+
+    // Namespaces /<prefix>_<i> and the default swarm size.
+    assert!(
+        text.contains(&format!("NAMESPACE_PREFIX = \"{NAMESPACE_PREFIX}\"")),
+        "namespace prefix"
+    );
+    assert!(text.contains("ns = \"/%s_%d\" % (NAMESPACE_PREFIX, i)"));
+    let robots = config.world.robots.to_string();
+    assert!(
+        text.contains(&format!("\"robots\", default_value=\"{robots}\"")),
+        "default robots {robots}"
+    );
+    assert!(text.contains(&format!(
+        "\"iterations\", default_value=\"{}\"",
+        config.iterations
+    )));
+    let p = plan::plan(&config);
+    assert!(
+        p.iter()
+            .filter(|n| n.package != "epuck_sim")
+            .all(|n| n.namespace.starts_with(&format!("/{NAMESPACE_PREFIX}_"))),
+        "plan namespaces"
+    );
+
+    // Every flag the file passes exists on that executable.
+    let flags: BTreeMap<&str, BTreeSet<String>> = [
+        (
+            "epuck_sim_node",
+            long_flags(epuck_sim::node::Args::command()),
+        ),
+        (
+            "epuck_search_node",
+            long_flags(epuck_search::node::Args::command()),
+        ),
+        (
+            "pso_adapter_node",
+            long_flags(pso_adapter::node::Args::command()),
+        ),
+    ]
+    .into_iter()
+    .collect();
+    for ((_, exe, _), used) in &nodes {
+        let known = &flags[exe.as_str()];
+        for f in used {
+            assert!(known.contains(f), "{exe} has no {f} (has {known:?})");
+        }
+    }
+}
+
+#[test]
+fn the_parameter_file_gives_the_search_nodes_the_planned_parameters() {
+    let yaml = read("config/search_params.yaml");
+    let config = AdaptationConfig::default();
+    for node in plan::plan(&config)
+        .iter()
+        .filter(|n| n.executable == "epuck_search_node")
+    {
+        let got: BTreeMap<String, f64> = params_from_yaml(&yaml, &node.namespace, node.name)
+            .unwrap()
+            .into_iter()
+            .map(|(k, v)| {
+                let x = v.as_f64().unwrap_or_else(|| panic!("{k}: {v:?}"));
+                (k, x)
+            })
+            .collect();
+        let want: BTreeMap<String, f64> = node
+            .parameters
+            .iter()
+            .map(|(k, v)| (k.to_string(), *v))
+            .collect();
+        assert_eq!(got, want, "{}", node.namespace);
+    }
+}
+
+#[test]
+fn the_launch_file_is_valid_python() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("launch/swarm.launch.py");
+    let out = std::process::Command::new("python3")
+        .args(["-c", "import ast, sys; ast.parse(open(sys.argv[1]).read())"])
+        .arg(&path)
+        .output()
+        .expect("python3 is needed to check the launch file's syntax");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
