@@ -59,6 +59,27 @@ pub fn latched() -> QosProfile {
     }
 }
 
+/// Best effort, volatile, keep last `depth`: matches reliable and best-effort writers, and
+/// sends no acknowledgements. Between endpoints of one participant (one process) nothing is
+/// lost in practice and it cuts the DDS traffic of a lockstep step; across processes
+/// samples sent before the reader has matched the writer are lost, so only the
+/// one-process launch uses it (BENCHMARKS.md).
+pub fn best_effort_reader(depth: usize) -> QosProfile {
+    QosProfile {
+        reliability: Reliability::BestEffort,
+        ..reliable(depth)
+    }
+}
+
+/// [`best_effort_reader`] if `best_effort`, else [`reliable_reader`].
+pub fn input_reader(best_effort: bool, depth: usize) -> QosProfile {
+    if best_effort {
+        best_effort_reader(depth)
+    } else {
+        reliable_reader(depth)
+    }
+}
+
 pub fn type_name<M: RosMessageType>() -> MessageTypeName {
     MessageTypeName::new(M::PACKAGE, M::NAME)
 }

@@ -39,7 +39,7 @@ def robot_nodes(context):
         Node(package="epuck_sim", executable="epuck_sim_node", name="epuck_sim",
              arguments=["--robots", str(robots), "--master-seed", seed,
                         "--iterations", iterations, "--wait-for-robots", str(robots),
-                        "--wait-for-readers", "observation,intensity"] + experiment,
+                        "--wait-for-readers", "observation:2"] + experiment,
              output="screen"),
     ]
     for i in range(robots):
@@ -52,8 +52,8 @@ def robot_nodes(context):
         nodes.append(
             Node(package="pso_adapter", executable="pso_adapter_node", name="pso_adapter",
                  namespace=ns,
-                 arguments=["--robot-id", str(i), "--robots", str(robots), "--seed", seed]
-                 + experiment))
+                 arguments=["--robot-id", str(i), "--robots", str(robots), "--seed", seed,
+                            "--fitness-from", "observation"] + experiment))
     return nodes
 
 

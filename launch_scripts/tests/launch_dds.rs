@@ -92,7 +92,9 @@ fn a_dds_run_equals_the_in_process_run() {
     assert_eq!(r["completed_iterations"], 3);
     let sim = &r["simulator"];
     let nodes = &r["nodes_total"];
-    let clean = sim["timed_out_steps"] == 0 && nodes["released_on_timeout"] == 0;
+    let clean = sim["timed_out_steps"] == 0
+        && nodes["released_on_timeout"] == 0
+        && nodes["short_evaluations"] == 0;
     if clean {
         assert_eq!(rd, rl, "DDS and in-process iterations.csv differ");
         assert_eq!(nodes["incomplete_moves"], 0);

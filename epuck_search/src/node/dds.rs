@@ -109,10 +109,14 @@ fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsErr
         .map_err(dds("create node"))?;
     let ns = &settings.namespace;
     let qos = shared::reliable(10);
-    let reader_qos = shared::reliable_reader(10);
     Ok(Endpoints {
         cmd_vel: shared::publisher(&mut node, ns, "cmd_vel", &qos)?,
-        observation: shared::subscription(&mut node, ns, "observation", &reader_qos)?,
+        observation: shared::subscription(
+            &mut node,
+            ns,
+            "observation",
+            &shared::input_reader(settings.best_effort_inputs, 10),
+        )?,
         assignments: match settings.source {
             ParameterSource::Adapter => Some(shared::subscription(
                 &mut node,

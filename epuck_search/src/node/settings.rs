@@ -64,6 +64,10 @@ pub struct Args {
     /// Do not offer the ROS parameter services.
     #[arg(long)]
     pub no_parameter_services: bool,
+    /// Read `observation` best effort instead of reliable (for a simulator in the same
+    /// process: half the DDS traffic; across processes early samples would be lost).
+    #[arg(long)]
+    pub best_effort_inputs: bool,
 }
 
 /// The part of the experiment's configuration file a search node reads.
@@ -126,6 +130,8 @@ pub struct Settings {
     pub seed: u64,
     pub parameter_wait: Duration,
     pub parameter_services: bool,
+    /// `observation` is read best effort (`--best-effort-inputs`).
+    pub best_effort_inputs: bool,
     pub domain_id: u16,
 }
 
@@ -166,6 +172,7 @@ impl Settings {
             seed: args.seed.or(file.seed).unwrap_or(1),
             parameter_wait,
             parameter_services: !args.no_parameter_services,
+            best_effort_inputs: args.best_effort_inputs,
             domain_id: naming::domain_id_from(ros_domain_id)?,
         })
     }

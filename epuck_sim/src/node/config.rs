@@ -159,8 +159,8 @@ pub struct Args {
     #[arg(long, default_value_t = 0)]
     pub wait_for_robots: usize,
     /// With `--wait-for-robots`: per-robot topics that must have a reader for a robot to
-    /// count as connected, e.g. `observation,intensity` (a search node and an adapter);
-    /// default: `odom` or `observation`.
+    /// count as connected, e.g. `observation,intensity` (a search node and an adapter), or
+    /// `observation:2` (two readers); default: `odom` or `observation`.
     #[arg(long, value_delimiter = ',', value_name = "TOPICS")]
     pub wait_for_readers: Vec<String>,
     /// Longest wait for `--wait-for-robots`, in wall seconds.
@@ -187,6 +187,10 @@ pub struct Args {
     /// (by default a topic is written only while it has one: 50 robots have 600 topics).
     #[arg(long)]
     pub publish_unread: bool,
+    /// Read `cmd_vel` best effort (matches best-effort publishers too, sends no
+    /// acknowledgements); default reliable, as rclpy and the e-puck driver publish.
+    #[arg(long)]
+    pub best_effort_commands: bool,
 }
 
 /// Everything the node needs, checked.
@@ -214,9 +218,11 @@ pub struct Settings {
     pub summary_json: bool,
     /// Write per-robot topics that have no reader (`--publish-unread`).
     pub publish_unread: bool,
-    /// Per-robot topics (base names, e.g. `observation`, `intensity`) that must have a
-    /// reader for the robot to count as connected (`--wait-for-robots`). Empty: `odom` or
-    /// `observation`.
+    /// Read `cmd_vel` best effort (`--best-effort-commands`).
+    pub best_effort_commands: bool,
+    /// Per-robot topics (base names, e.g. `observation`, `intensity`, or `observation:2` for
+    /// two readers) that must have readers for the robot to count as connected
+    /// (`--wait-for-robots`). Empty: `odom` or `observation`.
     pub start_readers: Vec<String>,
     /// Set to `true` once every DDS entity of the node exists (a launcher starts the
     /// robots' nodes after that, so endpoints are not all created at once).
@@ -250,6 +256,14 @@ pub fn steps_per_evaluation(evaluation_s: f64, control_step_s: f64) -> Result<u6
         )));
     }
     Ok(steps as u64)
+}
+
+/// A `--wait-for-readers` entry: `topic` (one reader) or `topic:N` (at least N, N ≥ 1).
+pub fn reader_requirement(spec: &str) -> Option<(&str, usize)> {
+    match spec.split_once(':') {
+        None => Some((spec, 1)),
+        Some((name, n)) => n.parse().ok().filter(|&n| n >= 1).map(|n| (name, n)),
+    }
 }
 
 /// `ROS_DOMAIN_ID` as ROS 2 reads it ([`epuck_interfaces::naming::domain_id_from`]).
@@ -355,6 +369,7 @@ impl Settings {
             progress_every: (!progress.is_zero()).then_some(progress),
             summary_json: args.summary_json,
             publish_unread: args.publish_unread,
+            best_effort_commands: args.best_effort_commands,
             start_readers: {
                 const KNOWN: [&str; 12] = [
                     "odom",
@@ -373,7 +388,7 @@ impl Settings {
                 if let Some(bad) = args
                     .wait_for_readers
                     .iter()
-                    .find(|t| !KNOWN.contains(&t.as_str()))
+                    .find(|t| reader_requirement(t).is_none_or(|(name, _)| !KNOWN.contains(&name)))
                 {
                     return Err(ConfigError::Invalid(format!(
                         "--wait-for-readers: {bad:?} is not a per-robot topic of the simulator ({})",

@@ -229,12 +229,14 @@ struct Links {
     topics: HashMap<String, (usize, Option<OutTopic>)>,
     twist_type: String,
     cmd_writer: Vec<bool>,
-    readers: Vec<[bool; OUT_TOPICS]>,
+    /// Readers per robot and topic (the larger of ros2-client's count and the discovery
+    /// snapshot's).
+    readers: Vec<[usize; OUT_TOPICS]>,
     /// Write every topic whether or not it has readers (`--publish-unread`).
     publish_unread: bool,
-    /// Topics that must have readers for a robot to be connected (empty: odom or
-    /// observation).
-    start_readers: Vec<OutTopic>,
+    /// Topics that must have (at least so many) readers for a robot to be connected
+    /// (empty: odom or observation).
+    start_readers: Vec<(OutTopic, usize)>,
     refreshed: Option<Instant>,
 }
 
@@ -256,10 +258,17 @@ impl Links {
             topics,
             twist_type: epuck_interfaces::dds::type_name::<Twist>().dds_msg_type(),
             cmd_writer: vec![false; n],
-            readers: vec![[false; OUT_TOPICS]; n],
+            readers: vec![[0; OUT_TOPICS]; n],
             publish_unread: settings.publish_unread,
-            start_readers: OutTopic::all()
-                .filter(|t| settings.start_readers.contains(&t.base_name()))
+            start_readers: settings
+                .start_readers
+                .iter()
+                .filter_map(|spec| {
+                    let (name, count) = super::config::reader_requirement(spec)?;
+                    OutTopic::all()
+                        .find(|t| t.base_name() == name)
+                        .map(|t| (t, count))
+                })
                 .collect(),
             refreshed: None,
         }
@@ -271,7 +280,7 @@ impl Links {
         for (i, r) in robots.iter().enumerate() {
             self.cmd_writer[i] = r.cmd_vel.get_publisher_count(node) > 0;
             for t in OutTopic::all() {
-                self.readers[i][t.index()] = r.subscription_count(node, t) > 0;
+                self.readers[i][t.index()] = r.subscription_count(node, t);
             }
         }
         for w in dp.discovered_writers() {
@@ -285,9 +294,15 @@ impl Links {
                 self.cmd_writer[i] = true;
             }
         }
+        let mut discovered = vec![[0usize; OUT_TOPICS]; self.readers.len()];
         for r in dp.discovered_readers() {
             if let Some(&(i, Some(t))) = self.topics.get(r.subscription_topic_data.topic_name()) {
-                self.readers[i][t.index()] = true;
+                discovered[i][t.index()] += 1;
+            }
+        }
+        for (mine, seen) in self.readers.iter_mut().zip(discovered) {
+            for (m, s) in mine.iter_mut().zip(seen) {
+                *m = (*m).max(s);
             }
         }
         self.refreshed = Some(Instant::now());
@@ -301,7 +316,7 @@ impl Links {
 
     /// Whether robot `i`'s `topic` is to be written this step.
     fn wanted(&self, i: usize, topic: OutTopic) -> bool {
-        self.publish_unread || self.readers[i][topic.index()]
+        self.publish_unread || self.readers[i][topic.index()] > 0
     }
 
     /// A controller is attached: `cmd_vel` has a writer, or it has sent a command, and
@@ -311,9 +326,9 @@ impl Links {
             .filter(|&i| {
                 let r = &self.readers[i];
                 let read = if self.start_readers.is_empty() {
-                    r[OutTopic::Odom.index()] || r[OutTopic::Observation.index()]
+                    r[OutTopic::Odom.index()] > 0 || r[OutTopic::Observation.index()] > 0
                 } else {
-                    self.start_readers.iter().all(|t| r[t.index()])
+                    self.start_readers.iter().all(|(t, k)| r[t.index()] >= *k)
                 };
                 (self.cmd_writer[i] || board.heard(i)) && read
             })
@@ -409,11 +424,12 @@ async fn run_async(
     let mut robots = Vec::with_capacity(n);
     for i in 0..n {
         let ns = settings.namespace(i);
+        let cmd_qos = epuck_interfaces::dds::input_reader(settings.best_effort_commands, 10);
         let cmd_topic = node
             .create_topic(
                 &Name::new(&ns, "cmd_vel").map_err(dds("topic name"))?,
                 epuck_interfaces::dds::type_name::<Twist>(),
-                &reader_qos(),
+                &cmd_qos,
             )
             .map_err(dds("create topic"))?;
         robots.push(RobotIo {
@@ -426,7 +442,7 @@ async fn run_async(
             relative_localisation: publisher(&mut node, &ns, "relative_localisation")?,
             observation: publisher(&mut node, &ns, "observation")?,
             cmd_vel: node
-                .create_subscription(&cmd_topic, Some(reader_qos()))
+                .create_subscription(&cmd_topic, Some(cmd_qos))
                 .map_err(dds("create subscription"))?,
         });
     }

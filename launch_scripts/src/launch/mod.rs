@@ -61,6 +61,8 @@ pub struct NodeTotals {
     pub samples: u64,
     pub evaluations: u64,
     pub incomplete_moves: u64,
+    /// Evaluations that missed a sample (0: fitness exactly as in the in-process run).
+    pub short_evaluations: u64,
     pub rejected_neighbour_states: u64,
     pub malformed_messages: u64,
     pub write_errors: u64,
@@ -114,7 +116,8 @@ pub fn run(config: &AdaptationConfig, options: &LaunchOptions) -> Result<LaunchR
 
     // The simulator steps on a thread of its own (its loop is busy; the robots' nodes and
     // the monitor share this thread).
-    let mut sim_settings = plan::sim_settings(config, domain_id, options.stepping)?;
+    let one_process = options.processes == Processes::One;
+    let mut sim_settings = plan::sim_settings(config, domain_id, options.stepping, one_process)?;
     let sim_ready = Arc::new(AtomicBool::new(false));
     sim_settings.ready = Some(Arc::clone(&sim_ready));
     let sim_stop = Arc::new(AtomicBool::new(false));
@@ -144,8 +147,9 @@ pub fn run(config: &AdaptationConfig, options: &LaunchOptions) -> Result<LaunchR
     match options.processes {
         Processes::One => {
             for i in 0..n {
-                let s = plan::search_settings(config, i, domain_id, options.parameter_services);
-                let a = plan::adapter_settings(config, i, domain_id)?;
+                let s =
+                    plan::search_settings(config, i, domain_id, options.parameter_services, true);
+                let a = plan::adapter_settings(config, i, domain_id, true)?;
                 search_tasks.push(local.spawn_local(epuck_search::node::dds::run(
                     context.clone(),
                     s,
@@ -240,6 +244,7 @@ pub fn run(config: &AdaptationConfig, options: &LaunchOptions) -> Result<LaunchR
                     totals.samples += s.samples;
                     totals.evaluations += s.evaluations;
                     totals.incomplete_moves += s.incomplete_moves;
+                    totals.short_evaluations += s.short_evaluations;
                     totals.rejected_neighbour_states += s.rejected_neighbour_states;
                     totals.malformed_messages += s.malformed_messages;
                     totals.write_errors += s.write_errors;
@@ -483,8 +488,8 @@ pub fn run_robot(
         let _ = stop_tx.send(true);
     })
     .context("installing the signal handler")?;
-    let search = plan::search_settings(config, robot_id, domain_id, parameter_services);
-    let adapter = plan::adapter_settings(config, robot_id, domain_id)?;
+    let search = plan::search_settings(config, robot_id, domain_id, parameter_services, false);
+    let adapter = plan::adapter_settings(config, robot_id, domain_id, false)?;
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_time()
         .build()

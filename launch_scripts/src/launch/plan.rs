@@ -34,11 +34,15 @@ pub struct Stepping {
 
 /// The simulator node's settings for `config`: the world seed derived as the in-process
 /// run derives it, the run's length in steps, and a start that waits for every robot's
-/// search node (`observation`) and adapter (`intensity`).
+/// search node and adapter (two readers on `observation`).
+/// `one_process`: the robots' nodes share the simulator's participant, so commands and
+/// observations are read best effort (nothing is lost within a participant; the science
+/// test checks every sample arrived).
 pub fn sim_settings(
     config: &AdaptationConfig,
     domain_id: u16,
     stepping: Stepping,
+    one_process: bool,
 ) -> Result<epuck_sim::node::Settings> {
     use epuck_sim::node::{Args, SimFileConfig};
     let args = Args::try_parse_from(["epuck_sim_node"]).context("simulator defaults")?;
@@ -55,10 +59,12 @@ pub fn sim_settings(
     s.domain_id = domain_id;
     s.steps = Some(config.steps_per_evaluation() * 2 * config.iterations as u64);
     s.wait_for_robots = config.world.robots;
-    s.start_readers = vec!["observation".into(), "intensity".into()];
+    // The search node and the adapter both read `observation`.
+    s.start_readers = vec!["observation:2".into()];
     s.start_timeout = stepping.start_timeout;
     s.lockstep_timeout = stepping.lockstep_timeout;
     s.start_delay = stepping.start_delay;
+    s.best_effort_commands = one_process;
     s.progress_every = None;
     Ok(s)
 }
@@ -76,6 +82,7 @@ pub fn search_settings(
     i: usize,
     domain_id: u16,
     parameter_services: bool,
+    one_process: bool,
 ) -> epuck_search::node::Settings {
     epuck_search::node::Settings {
         robot_id: i,
@@ -86,15 +93,19 @@ pub fn search_settings(
         seed: config.seed,
         parameter_wait: Duration::from_secs(1),
         parameter_services,
+        best_effort_inputs: one_process,
         domain_id,
     }
 }
 
-/// Adapter node `i`: the run's PSO, ranges, evaluation length and neighbourhood.
+/// Adapter node `i`: the run's PSO, ranges, evaluation length and neighbourhood; it takes
+/// its intensity samples from `observation` (same values as `intensity`, and one message
+/// less per robot and step: BENCHMARKS.md).
 pub fn adapter_settings(
     config: &AdaptationConfig,
     i: usize,
     domain_id: u16,
+    one_process: bool,
 ) -> Result<pso_adapter::node::Settings> {
     let setup = AdapterSetup {
         robot_id: i,
@@ -113,6 +124,8 @@ pub fn adapter_settings(
         namespace: namespace(i),
         seed: config.seed,
         domain_id,
+        fitness_from: pso_adapter::node::settings::FitnessFrom::Observation,
+        best_effort_inputs: one_process,
     })
 }
 
@@ -173,16 +186,16 @@ mod tests {
             start_timeout: Duration::from_secs(30),
             start_delay: Duration::ZERO,
         };
-        let s = sim_settings(&c, 3, stepping).unwrap();
+        let s = sim_settings(&c, 3, stepping, true).unwrap();
         assert_eq!(s.steps, Some(125 * 2 * 3));
         assert_eq!(s.seed, derive(c.seed, Stream::World, 0));
         assert_eq!(s.wait_for_robots, 4);
         assert_eq!(s.domain_id, 3);
-        let a = adapter_settings(&c, 2, 0).unwrap();
+        let a = adapter_settings(&c, 2, 0, false).unwrap();
         assert_eq!(a.namespace, "/epuck_2");
         assert_eq!(a.setup.swarm_size, 4);
         assert_eq!(
-            search_settings(&c, 2, 0, false).controller,
+            search_settings(&c, 2, 0, false, false).controller,
             c.controller_config()
         );
         let p = plan(&c);

@@ -2,7 +2,8 @@
 //! and the loop that feeds [`AdapterCore`].
 
 use epuck_interfaces::dds::{self as shared, DdsError, WarnCounter, dds};
-use epuck_interfaces::msg::epuck::{ParticleState, SearchParameters};
+use epuck_interfaces::msg::builtin_interfaces::Time;
+use epuck_interfaces::msg::epuck::{Observation, ParticleState, SearchParameters};
 use epuck_interfaces::msg::sensor_msgs::Illuminance;
 use epuck_interfaces::seeds::{Stream, derive};
 use futures::StreamExt;
@@ -13,7 +14,7 @@ use serde::Serialize;
 use tokio::sync::watch;
 
 use super::core::{AdapterCore, Output};
-use super::settings::{NEIGHBOURHOOD_TOPIC, NODE_NAME, Settings};
+use super::settings::{FitnessFrom, NEIGHBOURHOOD_TOPIC, NODE_NAME, Settings};
 use crate::{EvaluationKind, Rejected};
 
 /// What an adapter node did, printed at exit.
@@ -26,6 +27,9 @@ pub struct Summary {
     pub iterations: u64,
     /// Moves made without some neighbours' states (timeout).
     pub incomplete_moves: u64,
+    /// Evaluations that did not get one sample per control step (a sample lost or late):
+    /// with 0 the fitness values are those of the in-process run.
+    pub short_evaluations: u64,
     pub neighbour_states_used: u64,
     pub rejected_neighbour_states: u64,
     pub malformed_messages: u64,
@@ -49,10 +53,31 @@ pub async fn run(
         )
         .map_err(dds("create node"))?;
     let qos = shared::reliable(10);
-    let reader_qos = shared::reliable_reader(10);
+    let reader_qos = shared::input_reader(settings.best_effort_inputs, 10);
     // Particle states of up to 50 neighbours may arrive at once.
     let states_qos = shared::reliable_reader(64);
-    let intensity = shared::subscription::<Illuminance>(&mut node, ns, "intensity", &reader_qos)?;
+    type Samples<'a> =
+        std::pin::Pin<Box<dyn futures::Stream<Item = Result<(Time, f64), String>> + 'a>>;
+    let (intensity, observation) = match settings.fitness_from {
+        FitnessFrom::Intensity => (
+            Some(shared::subscription::<Illuminance>(
+                &mut node,
+                ns,
+                "intensity",
+                &reader_qos,
+            )?),
+            None,
+        ),
+        FitnessFrom::Observation => (
+            None,
+            Some(shared::subscription::<Observation>(
+                &mut node,
+                ns,
+                "observation",
+                &reader_qos,
+            )?),
+        ),
+    };
     let assign: Publisher<SearchParameters> =
         shared::publisher(&mut node, ns, "search_parameters", &shared::latched())?;
     let (topic_ns, topic_base) = NEIGHBOURHOOD_TOPIC;
@@ -74,9 +99,21 @@ pub async fn run(
     let mut malformed = WarnCounter::default();
     let mut rejected = WarnCounter::default();
     let mut write = WarnCounter::default();
-    let mut samples = Box::pin(intensity.async_stream());
+    let mut samples: Samples<'_> = match (&intensity, &observation) {
+        (Some(s), _) => Box::pin(s.async_stream().map(|r| {
+            r.map(|(m, _)| (m.header.stamp, m.illuminance))
+                .map_err(|e| e.to_string())
+        })),
+        (_, Some(s)) => Box::pin(s.async_stream().map(|r| {
+            r.map(|(m, _)| (m.header.stamp, m.intensity))
+                .map_err(|e| e.to_string())
+        })),
+        (None, None) => Box::pin(futures::stream::pending()),
+    };
     let mut states = Box::pin(states_in.async_stream());
 
+    let expected_samples =
+        (settings.setup.effective_evaluation_s() / settings.setup.sample_period_s).round() as u64;
     let carry_out = |outs: Vec<Output>, summary: &mut Summary, write: &mut WarnCounter| {
         for o in outs {
             match o {
@@ -90,8 +127,15 @@ pub async fn run(
                         write.warn(&who, || format!("particle state: {e:?}"));
                     }
                 }
-                Output::Evaluated { evaluation, .. } => {
+                Output::Evaluated {
+                    evaluation,
+                    samples,
+                    ..
+                } => {
                     summary.evaluations += 1;
+                    if samples != expected_samples {
+                        summary.short_evaluations += 1;
+                    }
                     if evaluation == EvaluationKind::NewPosition {
                         summary.iterations += 1;
                     }
@@ -118,9 +162,9 @@ pub async fn run(
             item = samples.next() => {
                 let Some(item) = item else { break };
                 match item {
-                    Ok((m, _info)) => {
+                    Ok((stamp, value)) => {
                         summary.samples += 1;
-                        match core.on_sample(m.header.stamp, m.illuminance) {
+                        match core.on_sample(stamp, value) {
                             Ok(outs) => carry_out(outs, &mut summary, &mut write),
                             Err(e) => return Err(DdsError::Dds(format!("adapter: {e}"))),
                         }

@@ -5,8 +5,8 @@
 //!
 //! | topic | type | direction | content |
 //! | --- | --- | --- | --- |
-//! | `<ns>/intensity` | sensor_msgs/Illuminance | in | the robot's perceived intensity, one sample per control step, stamped with sim time |
-//! | `<ns>/search_parameters` | epuck_interfaces/SearchParameters | out | the four parameters for the next evaluation, from the first sample of it on |
+//! | `<ns>/intensity` | sensor_msgs/Illuminance | in | the robot's perceived intensity, one sample per control step, stamped with sim time (or the `intensity` of `<ns>/observation` with `--fitness-from observation`, as `swarm launch` does) |
+//! | `<ns>/search_parameters` | epuck_interfaces/SearchParameters | out | the four parameters for the next evaluation, from the first sample of it on (reliable, transient local, depth 1: a late search node still gets the current one) |
 //! | `/swarm/particle_states` | epuck_interfaces/ParticleState | in and out | the neighbourhood topic: every adapter's state after each iteration; each reads its neighbours' (ring or global, §4.1) |
 //!
 //! Evaluations last `evaluation_s` of the samples' stamps (sim time): the adapter's clock

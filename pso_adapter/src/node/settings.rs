@@ -18,6 +18,18 @@ pub const NODE_NAME: &str = "pso_adapter";
 /// iteration and reads its neighbours' (§4.1).
 pub const NEIGHBOURHOOD_TOPIC: (&str, &str) = ("/swarm", "particle_states");
 
+/// Which topic the adapter measures its robot's intensity on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FitnessFrom {
+    /// `<ns>/intensity` (sensor_msgs/Illuminance), the standard topic: a real robot's
+    /// intensity sensor.
+    Intensity,
+    /// The `intensity` field of `<ns>/observation` (the simulator's bundle, which the search
+    /// node reads anyway): the same values with one message less per robot and step.
+    Observation,
+}
+
 /// Command line of `pso_adapter_node`.
 #[derive(Debug, Clone, Parser)]
 #[command(
@@ -55,6 +67,13 @@ pub struct Args {
     /// Sim seconds to wait for the neighbours' states before moving with those that came.
     #[arg(long)]
     pub neighbour_timeout_s: Option<f64>,
+    /// Where the robot's intensity samples come from.
+    #[arg(long, value_enum, default_value_t = FitnessFrom::Intensity)]
+    pub fitness_from: FitnessFrom,
+    /// Read the samples best effort instead of reliable (for a simulator in the same
+    /// process; across processes early samples would be lost).
+    #[arg(long)]
+    pub best_effort_inputs: bool,
 }
 
 /// The part of the experiment's configuration file an adapter node reads.
@@ -105,6 +124,8 @@ pub struct Settings {
     /// Master seed (the particle's stream is `seeds::derive(seed, Particle, robot_id)`).
     pub seed: u64,
     pub domain_id: u16,
+    pub fitness_from: FitnessFrom,
+    pub best_effort_inputs: bool,
 }
 
 impl Settings {
@@ -153,6 +174,8 @@ impl Settings {
             setup,
             seed: args.seed.or(file.seed).unwrap_or(1),
             domain_id: naming::domain_id_from(ros_domain_id)?,
+            fitness_from: args.fitness_from,
+            best_effort_inputs: args.best_effort_inputs,
         })
     }
 }
