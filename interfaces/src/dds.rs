@@ -133,3 +133,89 @@ impl WarnCounter {
         }
     }
 }
+
+/// The shared end of a node binary's `main`, once its settings are resolved: a DDS
+/// participant on `domain_id`, SIGINT/SIGTERM turning `stop` true (a second signal exits at
+/// once with 130), a single-threaded tokio runtime with a `LocalSet` running `run`, and the
+/// node's summary as one JSON line on stderr. `exe` names the binary in messages.
+pub fn serve<S, Fut>(
+    exe: &str,
+    domain_id: u16,
+    run: impl FnOnce(ros2_client::Context, tokio::sync::watch::Receiver<bool>) -> Fut,
+) -> std::process::ExitCode
+where
+    S: Serialize,
+    Fut: std::future::Future<Output = Result<S, DdsError>>,
+{
+    use std::process::ExitCode;
+    let context = match ros2_client::Context::with_options(
+        ros2_client::ContextOptions::new().domain_id(domain_id),
+    ) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("{exe}: create DDS participant: {e:?}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let (stop_tx, stop) = tokio::sync::watch::channel(false);
+    let first = std::sync::atomic::AtomicBool::new(true);
+    if let Err(e) = ctrlc::set_handler(move || {
+        if !first.swap(false, std::sync::atomic::Ordering::Relaxed) {
+            std::process::exit(130);
+        }
+        let _ = stop_tx.send(true);
+    }) {
+        eprintln!("{exe}: cannot install the signal handler: {e}");
+    }
+    let runtime = match tokio::runtime::Builder::new_current_thread()
+        .enable_time()
+        .build()
+    {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("{exe}: runtime: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let local = tokio::task::LocalSet::new();
+    match local.block_on(&runtime, run(context, stop)) {
+        Ok(summary) => {
+            match serde_json::to_string(&summary) {
+                Ok(line) => eprintln!("[{exe}] done: {line}"),
+                Err(e) => eprintln!("[{exe}] done (summary: {e})"),
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("{exe}: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The shared start of a node binary's `main`: split off `--ros-args`, parse the flags,
+/// load the optional configuration file (`config` picks its path from the flags), resolve
+/// the settings with `ROS_DOMAIN_ID`. Errors are printed; `Err` carries the exit code (2).
+pub fn resolve_main<A, F, S>(
+    exe: &str,
+    config: impl FnOnce(&A) -> Option<std::path::PathBuf>,
+    load: impl FnOnce(&std::path::Path) -> Result<F, String>,
+    resolve: impl FnOnce(&A, &F, Option<&str>, &crate::ros_args::RosArgs) -> Result<S, String>,
+) -> Result<S, std::process::ExitCode>
+where
+    A: clap::Parser,
+    F: Default,
+{
+    let fail = |e: String| {
+        eprintln!("{exe}: {e}");
+        std::process::ExitCode::from(2)
+    };
+    let (own, ros) = crate::ros_args::split(std::env::args_os()).map_err(fail)?;
+    let args = A::parse_from(own);
+    let file = match config(&args) {
+        Some(path) => load(&path).map_err(fail)?,
+        None => F::default(),
+    };
+    let domain = std::env::var("ROS_DOMAIN_ID").ok();
+    resolve(&args, &file, domain.as_deref(), &ros).map_err(fail)
+}

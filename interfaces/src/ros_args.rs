@@ -128,6 +128,14 @@ impl RosArgs {
         Ok(out)
     }
 
+    /// The namespace to use: `__ns` if it was given (with one leading `/`), else `current`.
+    pub fn namespace_or(&self, current: &str) -> String {
+        match &self.namespace {
+            Some(ns) => format!("/{}", ns.trim_matches('/')),
+            None => current.to_string(),
+        }
+    }
+
     /// Refuse a `__node` remap to another name than the node's own.
     pub fn check_node_name(&self, name: &str) -> Result<(), String> {
         match &self.node_name {

@@ -31,81 +31,20 @@ pub mod settings;
 
 use std::process::ExitCode;
 
-use clap::Parser;
-
 pub use settings::{Args, NODE_NAME, SearchFileConfig, Settings};
 
 /// The binary's entry point.
 pub fn main() -> ExitCode {
-    let (own, ros) = match epuck_interfaces::ros_args::split(std::env::args_os()) {
-        Ok(x) => x,
-        Err(e) => {
-            eprintln!("epuck_search_node: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let args = Args::parse_from(own);
-    let file = match &args.config {
-        Some(path) => match SearchFileConfig::load(path) {
-            Ok(f) => f,
-            Err(e) => {
-                eprintln!("epuck_search_node: {e}");
-                return ExitCode::from(2);
-            }
-        },
-        None => SearchFileConfig::default(),
-    };
-    let domain = std::env::var("ROS_DOMAIN_ID").ok();
-    let settings = match Settings::resolve(&args, &file, domain.as_deref())
-        .and_then(|s| s.with_ros_args(&ros))
-    {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("epuck_search_node: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let context = match ros2_client::Context::with_options(
-        ros2_client::ContextOptions::new().domain_id(settings.domain_id),
+    let settings = match epuck_interfaces::dds::resolve_main(
+        "epuck_search_node",
+        |a: &Args| a.config.clone(),
+        SearchFileConfig::load,
+        |a, f, domain, ros| Settings::resolve(a, f, domain)?.with_ros_args(ros),
     ) {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("epuck_search_node: create DDS participant: {e:?}");
-            return ExitCode::FAILURE;
-        }
+        Ok(s) => s,
+        Err(code) => return code,
     };
-    let (stop_tx, stop) = tokio::sync::watch::channel(false);
-    let first = std::sync::atomic::AtomicBool::new(true);
-    if let Err(e) = ctrlc::set_handler(move || {
-        if !first.swap(false, std::sync::atomic::Ordering::Relaxed) {
-            std::process::exit(130);
-        }
-        let _ = stop_tx.send(true);
-    }) {
-        eprintln!("epuck_search_node: cannot install the signal handler: {e}");
-    }
-    let runtime = match tokio::runtime::Builder::new_current_thread()
-        .enable_time()
-        .build()
-    {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("epuck_search_node: runtime: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
-    let local = tokio::task::LocalSet::new();
-    match local.block_on(&runtime, dds::run(context, settings, stop)) {
-        Ok(summary) => {
-            eprintln!(
-                "[epuck_search] done: {}",
-                serde_json::to_string(&summary).unwrap_or_default()
-            );
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("epuck_search_node: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    epuck_interfaces::dds::serve("epuck_search_node", settings.domain_id, |context, stop| {
+        dds::run(context, settings, stop)
+    })
 }

@@ -187,9 +187,7 @@ impl Settings {
         ros: &epuck_interfaces::ros_args::RosArgs,
     ) -> Result<Self, String> {
         ros.check_node_name(NODE_NAME)?;
-        if let Some(ns) = &ros.namespace {
-            self.namespace = format!("/{}", ns.trim_matches('/'));
-        }
+        self.namespace = ros.namespace_or(&self.namespace);
         let mut p = self.initial.to_array();
         for (name, value) in ros.parameters(&self.namespace, NODE_NAME)? {
             if name == "use_sim_time" {

@@ -22,81 +22,20 @@ pub mod settings;
 
 use std::process::ExitCode;
 
-use clap::Parser;
-
 pub use settings::{AdapterFileConfig, Args, NEIGHBOURHOOD_TOPIC, NODE_NAME, Settings};
 
 /// The binary's entry point.
 pub fn main() -> ExitCode {
-    let (own, ros) = match epuck_interfaces::ros_args::split(std::env::args_os()) {
-        Ok(x) => x,
-        Err(e) => {
-            eprintln!("pso_adapter_node: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let args = Args::parse_from(own);
-    let file = match &args.config {
-        Some(path) => match AdapterFileConfig::load(path) {
-            Ok(f) => f,
-            Err(e) => {
-                eprintln!("pso_adapter_node: {e}");
-                return ExitCode::from(2);
-            }
-        },
-        None => AdapterFileConfig::default(),
-    };
-    let domain = std::env::var("ROS_DOMAIN_ID").ok();
-    let settings = match Settings::resolve(&args, &file, domain.as_deref())
-        .and_then(|s| s.with_ros_args(&ros))
-    {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("pso_adapter_node: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let context = match ros2_client::Context::with_options(
-        ros2_client::ContextOptions::new().domain_id(settings.domain_id),
+    let settings = match epuck_interfaces::dds::resolve_main(
+        "pso_adapter_node",
+        |a: &Args| a.config.clone(),
+        AdapterFileConfig::load,
+        |a, f, domain, ros| Settings::resolve(a, f, domain)?.with_ros_args(ros),
     ) {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("pso_adapter_node: create DDS participant: {e:?}");
-            return ExitCode::FAILURE;
-        }
+        Ok(s) => s,
+        Err(code) => return code,
     };
-    let (stop_tx, stop) = tokio::sync::watch::channel(false);
-    let first = std::sync::atomic::AtomicBool::new(true);
-    if let Err(e) = ctrlc::set_handler(move || {
-        if !first.swap(false, std::sync::atomic::Ordering::Relaxed) {
-            std::process::exit(130);
-        }
-        let _ = stop_tx.send(true);
-    }) {
-        eprintln!("pso_adapter_node: cannot install the signal handler: {e}");
-    }
-    let runtime = match tokio::runtime::Builder::new_current_thread()
-        .enable_time()
-        .build()
-    {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("pso_adapter_node: runtime: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
-    let local = tokio::task::LocalSet::new();
-    match local.block_on(&runtime, dds::run(context, settings, stop)) {
-        Ok(summary) => {
-            eprintln!(
-                "[pso_adapter] done: {}",
-                serde_json::to_string(&summary).unwrap_or_default()
-            );
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("pso_adapter_node: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    epuck_interfaces::dds::serve("pso_adapter_node", settings.domain_id, |context, stop| {
+        dds::run(context, settings, stop)
+    })
 }

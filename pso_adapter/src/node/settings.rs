@@ -189,9 +189,7 @@ impl Settings {
         ros: &epuck_interfaces::ros_args::RosArgs,
     ) -> Result<Self, String> {
         ros.check_node_name(NODE_NAME)?;
-        if let Some(ns) = &ros.namespace {
-            self.namespace = format!("/{}", ns.trim_matches('/'));
-        }
+        self.namespace = ros.namespace_or(&self.namespace);
         for (name, _) in ros.parameters(&self.namespace, NODE_NAME)? {
             if name != "use_sim_time" {
                 return Err(format!(
