@@ -15,6 +15,8 @@ pub mod config;
 pub mod evaluation;
 #[cfg(feature = "ros")]
 pub mod node;
+#[cfg(feature = "ros")]
+pub mod relay;
 pub mod scenario;
 pub mod world;
 

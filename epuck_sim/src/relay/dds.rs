@@ -1,0 +1,130 @@
+//! The relay's DDS shell: one ros2-client node `<ns>/observation_relay`, its readers and
+//! its writer, and the loop that feeds [`RelayCore`].
+
+use epuck_interfaces::dds::{self as shared, DdsError, WarnCounter, dds};
+use epuck_interfaces::msg::epuck::{Observation, RelativeLocalisation};
+use epuck_interfaces::msg::nav_msgs::Odometry;
+use epuck_interfaces::msg::sensor_msgs::{Illuminance, Range};
+use epuck_interfaces::robot::PROXIMITY_SENSORS;
+use futures::StreamExt;
+use ros2_client::{Context, NodeName, NodeOptions};
+use serde::Serialize;
+use tokio::sync::watch;
+
+use super::core::{RelayCore, RelayCounters};
+use super::settings::{NODE_NAME, Settings};
+
+/// What the relay did, printed at exit.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Summary {
+    #[serde(flatten)]
+    pub counters: RelayCounters,
+    /// Samples that did not decode.
+    pub malformed_messages: u64,
+    pub write_errors: u64,
+}
+
+/// Depth of every reader: the relay keeps only the latest reading of each sensor.
+const DEPTH: usize = 10;
+
+/// Run the relay in `context` until `stop` turns true. Needs a tokio `LocalSet`.
+pub async fn run(
+    context: Context,
+    settings: Settings,
+    mut stop: watch::Receiver<bool>,
+) -> Result<Summary, DdsError> {
+    let ns = settings.namespace.as_str();
+    let who = format!("{ns}/{NODE_NAME}");
+    let mut node = context
+        .new_node(
+            NodeName::new(ns, NODE_NAME).map_err(dds("node name"))?,
+            NodeOptions::new().enable_rosout(false),
+        )
+        .map_err(dds("create node"))?;
+    // Best effort matches a driver's reliable and sensor-data (best-effort) publishers.
+    let input = shared::best_effort_reader(DEPTH);
+    let observation =
+        shared::publisher::<Observation>(&mut node, ns, "observation", &shared::reliable(DEPTH))?;
+    let odom = shared::subscription::<Odometry>(&mut node, ns, "odom", &input)?;
+    let ps: Vec<ros2_client::Subscription<Range>> = (0..PROXIMITY_SENSORS)
+        .map(|k| shared::subscription(&mut node, ns, &format!("ps{k}"), &input))
+        .collect::<Result<_, _>>()?;
+    let (int_ns, int_base) = &settings.intensity_topic;
+    let intensity = shared::subscription::<Illuminance>(&mut node, int_ns, int_base, &input)?;
+    let board = shared::subscription::<RelativeLocalisation>(
+        &mut node,
+        ns,
+        "relative_localisation",
+        &input,
+    )?;
+
+    let mut core = RelayCore::new(
+        settings.proximity.clone(),
+        settings.odom_origin,
+        settings.max_age_s,
+    );
+    let mut malformed = WarnCounter::default();
+    let mut rejected = WarnCounter::default();
+    let mut write = WarnCounter::default();
+    let mut odom_stream = Box::pin(odom.async_stream());
+    let mut ps_stream = futures::stream::select_all(
+        ps.iter()
+            .enumerate()
+            .map(|(k, s)| Box::pin(s.async_stream().map(move |item| (k, item)))),
+    );
+    let mut intensity_stream = Box::pin(intensity.async_stream());
+    let mut board_stream = Box::pin(board.async_stream());
+    if *stop.borrow() {
+        return Ok(Summary::default());
+    }
+    loop {
+        tokio::select! {
+            changed = stop.changed() => {
+                if changed.is_err() || *stop.borrow() {
+                    break;
+                }
+            }
+            Some((k, item)) = ps_stream.next() => match item {
+                Ok((msg, _)) => {
+                    if let Err(e) = core.on_range(k, &msg) {
+                        rejected.warn(&who, || format!("ps{k} rejected: {e}"));
+                    }
+                }
+                Err(e) => malformed.warn(&who, || format!("ps{k} dropped: {e}")),
+            },
+            Some(item) = intensity_stream.next() => match item {
+                Ok((msg, _)) => {
+                    if let Err(e) = core.on_intensity(&msg) {
+                        rejected.warn(&who, || format!("{int_base} rejected: {e}"));
+                    }
+                }
+                Err(e) => malformed.warn(&who, || format!("{int_base} dropped: {e}")),
+            },
+            Some(item) = board_stream.next() => match item {
+                Ok((msg, _)) => {
+                    if let Err(e) = core.on_neighbours(&msg) {
+                        rejected.warn(&who, || format!("relative_localisation rejected: {e}"));
+                    }
+                }
+                Err(e) => malformed.warn(&who, || format!("relative_localisation dropped: {e}")),
+            },
+            Some(item) = odom_stream.next() => match item {
+                Ok((msg, _)) => match core.on_odometry(&msg) {
+                    Ok(Some(obs)) => {
+                        if let Err(e) = observation.publish(obs) {
+                            write.warn(&who, || format!("observation: {e:?}"));
+                        }
+                    }
+                    Ok(None) => {}
+                    Err(e) => rejected.warn(&who, || format!("odom rejected: {e}")),
+                },
+                Err(e) => malformed.warn(&who, || format!("odom dropped: {e}")),
+            },
+        }
+    }
+    Ok(Summary {
+        counters: core.counters().clone(),
+        malformed_messages: malformed.count,
+        write_errors: write.count,
+    })
+}

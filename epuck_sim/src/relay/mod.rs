@@ -1,0 +1,48 @@
+//! The swap-in path for real robots (cargo feature `ros`, binary `epuck_relay_node`): one
+//! node per e-puck that assembles `<ns>/observation`, the search node's single input, from
+//! the topics of an e-puck driver (cyberbotics `epuck_ros2`), so the search and PSO adapter
+//! nodes run on a real robot unchanged. The simulator publishes `observation` itself and
+//! needs no relay.
+//!
+//! # Topics (relative to the robot's namespace, e.g. `/epuck_7`)
+//!
+//! | topic | type | direction | content |
+//! | --- | --- | --- | --- |
+//! | `odom` | nav_msgs/Odometry | in | the pose; every message triggers one observation |
+//! | `ps0`..`ps7` | sensor_msgs/Range | in | IR proximity as a distance; turned back into raw values through `world.proximity` (the controller's obstacle threshold is in raw units) |
+//! | `intensity` (`--intensity-topic`) | sensor_msgs/Illuminance | in | perceived emission intensity (on a real robot: whatever sensor measures the targets' signal) |
+//! | `relative_localisation` | epuck_interfaces/RelativeLocalisation | in, optional | range-and-bearing board; without it the robot searches without neighbours |
+//! | `observation` | epuck_interfaces/Observation | out | pose (in the arena frame, `--odom-origin`), intensity, raw IR, neighbours; stamped with the odometry's stamp |
+//!
+//! Readers are best effort (they match reliable and sensor-data publishers); the writer is
+//! reliable, as the search node reads it. Invalid readings (NaN ranges, non-finite
+//! intensity, an odometry pose with NaN or a zero quaternion, bad stamps) are rejected and
+//! the last good reading kept; samples that do not decode are dropped; both are counted
+//! and the first ten of each logged ([`core`]).
+//!
+//! The PSO adapter reads `intensity` (sensor_msgs/Illuminance) directly, as on the
+//! simulator; with `--fitness-from observation` it reads the relay's output instead.
+
+pub mod core;
+pub mod dds;
+pub mod settings;
+
+use std::process::ExitCode;
+
+pub use settings::{Args, NODE_NAME, RelayFileConfig, Settings};
+
+/// The binary's entry point.
+pub fn main() -> ExitCode {
+    let settings = match epuck_interfaces::dds::resolve_main(
+        "epuck_relay_node",
+        |a: &Args| a.config.clone(),
+        RelayFileConfig::load,
+        |a, f, domain, ros| Settings::resolve(a, f, domain)?.with_ros_args(a, ros),
+    ) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    epuck_interfaces::dds::serve("epuck_relay_node", settings.domain_id, |context, stop| {
+        dds::run(context, settings, stop)
+    })
+}

@@ -1,0 +1,242 @@
+//! The relay's flags, its part of the configuration file, and the checked settings.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use clap::Parser;
+use epuck_interfaces::naming;
+use epuck_interfaces::robot::Pose2;
+use serde::Deserialize;
+
+use crate::WorldConfig;
+use crate::config::ProximityConfig;
+
+/// The node's name within the robot's namespace.
+pub const NODE_NAME: &str = "observation_relay";
+
+/// Command line of `epuck_relay_node`.
+#[derive(Debug, Clone, Parser)]
+#[command(
+    name = "epuck_relay_node",
+    about = "Assembles <ns>/observation, the search node's input, from an e-puck driver's \
+             topics (odom, ps0..ps7, an intensity topic, optionally relative_localisation), \
+             so that a real e-puck can run the search and PSO adapter nodes unchanged.",
+    after_help = "One observation per odom message, once every ps<k> and the intensity have \
+                  reported; readings older than --max-age-s skip the step. Inputs are read \
+                  best effort, which matches reliable and sensor-data publishers alike. \
+                  ROS_DOMAIN_ID is read from the environment (default 0)."
+)]
+pub struct Args {
+    /// The robot's index: the node lives in `/<prefix>_<robot-id>`.
+    #[arg(long)]
+    pub robot_id: usize,
+    #[arg(long, default_value = "epuck")]
+    pub namespace_prefix: String,
+    /// TOML file in the experiment's format (`swarm config`); only `world.proximity` (the IR
+    /// response table that turns ranges back into raw values) is read.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// The sensor_msgs/Illuminance topic that carries the perceived emission intensity,
+    /// relative to the namespace (e.g. `ls0`) or absolute.
+    #[arg(long, default_value = "intensity")]
+    pub intensity_topic: String,
+    /// Pose of the odometry frame in the arena, `X_M,Y_M,HEADING_RAD` (a real robot's
+    /// odometry starts at its power-on pose).
+    #[arg(long, value_name = "X,Y,HEADING", default_value = "0,0,0")]
+    pub odom_origin: String,
+    /// How much older than the pose a proximity, intensity or neighbour reading may be, in
+    /// the stamps' seconds.
+    #[arg(long, default_value_t = 0.5)]
+    pub max_age_s: f64,
+}
+
+/// The part of the experiment's configuration file the relay reads.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(default)]
+pub struct RelayFileConfig {
+    pub world: WorldConfig,
+    #[serde(flatten)]
+    pub ignored: BTreeMap<String, toml::Value>,
+}
+
+impl RelayFileConfig {
+    pub fn load(path: &Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+}
+
+/// Everything the relay needs, checked.
+#[derive(Debug, Clone)]
+pub struct Settings {
+    /// e.g. `/epuck_7`.
+    pub namespace: String,
+    pub proximity: ProximityConfig,
+    /// `(namespace, base name)` of the intensity topic.
+    pub intensity_topic: (String, String),
+    pub odom_origin: Pose2,
+    pub max_age_s: f64,
+    pub domain_id: u16,
+}
+
+fn parse_origin(text: &str) -> Result<Pose2, String> {
+    let v: Vec<f64> = text
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("--odom-origin {text:?}: {e}"))?;
+    match v[..] {
+        [x_m, y_m, heading_rad] if v.iter().all(|x| x.is_finite()) => Ok(Pose2 {
+            x_m,
+            y_m,
+            heading_rad,
+        }),
+        _ => Err(format!(
+            "--odom-origin must be three finite numbers X,Y,HEADING, got {text:?}"
+        )),
+    }
+}
+
+/// `topic` relative to `namespace`, or absolute, as the (namespace, base) pair
+/// `ros2_client::Name::new` takes.
+fn topic_in(namespace: &str, topic: &str) -> Result<(String, String), String> {
+    let full = if topic.starts_with('/') {
+        topic.to_string()
+    } else {
+        format!("{namespace}/{topic}")
+    };
+    let (ns, base) = full.rsplit_once('/').unwrap_or(("", &full));
+    let ok = !base.is_empty()
+        && base.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        && !base.starts_with(|c: char| c.is_ascii_digit());
+    if !ok {
+        return Err(format!(
+            "--intensity-topic {topic:?} is not a valid ROS 2 topic name"
+        ));
+    }
+    let ns = if ns.is_empty() { "/" } else { ns };
+    if ns != "/" {
+        naming::normalise_prefix(ns).map_err(|e| format!("--intensity-topic: {e}"))?;
+    }
+    Ok((ns.to_string(), base.to_string()))
+}
+
+impl Settings {
+    pub fn resolve(
+        args: &Args,
+        file: &RelayFileConfig,
+        ros_domain_id: Option<&str>,
+    ) -> Result<Self, String> {
+        file.world.validate().map_err(|e| e.to_string())?;
+        if !(args.max_age_s.is_finite() && args.max_age_s >= 0.0) {
+            return Err(format!(
+                "--max-age-s must be a finite number >= 0, got {}",
+                args.max_age_s
+            ));
+        }
+        let namespace = naming::robot_namespace(
+            &naming::normalise_prefix(&args.namespace_prefix)?,
+            args.robot_id,
+        );
+        Ok(Self {
+            intensity_topic: topic_in(&namespace, &args.intensity_topic)?,
+            namespace,
+            proximity: file.world.proximity.clone(),
+            odom_origin: parse_origin(&args.odom_origin)?,
+            max_age_s: args.max_age_s,
+            domain_id: naming::domain_id_from(ros_domain_id)?,
+        })
+    }
+
+    /// Apply `--ros-args`: the namespace (`__ns`); the relay has no ROS parameters but
+    /// `use_sim_time`, which changes nothing (it relays the stamps it gets).
+    pub fn with_ros_args(
+        mut self,
+        args: &Args,
+        ros: &epuck_interfaces::ros_args::RosArgs,
+    ) -> Result<Self, String> {
+        ros.check_node_name(NODE_NAME)?;
+        self.namespace = ros.namespace_or(&self.namespace);
+        self.intensity_topic = topic_in(&self.namespace, &args.intensity_topic)?;
+        for (name, _) in ros.parameters(&self.namespace, NODE_NAME)? {
+            if name != "use_sim_time" {
+                return Err(format!(
+                    "epuck_relay_node has no ROS parameter {name:?}: use its flags"
+                ));
+            }
+        }
+        Ok(self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(extra: &[&str]) -> Result<Settings, String> {
+        let mut argv = vec!["epuck_relay_node", "--robot-id", "2"];
+        argv.extend_from_slice(extra);
+        let a = Args::try_parse_from(argv).map_err(|e| e.to_string())?;
+        Settings::resolve(&a, &RelayFileConfig::default(), None)
+    }
+
+    #[test]
+    fn defaults_topics_and_bad_flags() {
+        let s = args(&[]).unwrap();
+        assert_eq!(s.namespace, "/epuck_2");
+        assert_eq!(s.intensity_topic, ("/epuck_2".into(), "intensity".into()));
+        assert_eq!(s.odom_origin, Pose2::default());
+        assert_eq!(s.proximity, ProximityConfig::default());
+        let s = args(&[
+            "--intensity-topic",
+            "/lab/light",
+            "--odom-origin",
+            "1,2.5,-0.5",
+        ])
+        .unwrap();
+        assert_eq!(s.intensity_topic, ("/lab".into(), "light".into()));
+        assert_eq!((s.odom_origin.y_m, s.odom_origin.heading_rad), (2.5, -0.5));
+        assert_eq!(
+            args(&["--intensity-topic", "/light"])
+                .unwrap()
+                .intensity_topic
+                .0,
+            "/"
+        );
+        for bad in [
+            &["--odom-origin", "1,2"][..],
+            &["--odom-origin", "1,nan,0"],
+            &["--odom-origin", "a,b,c"],
+            &["--max-age-s", "-1"],
+            &["--intensity-topic", "ls-0"],
+            &["--intensity-topic", ""],
+            &["--namespace-prefix", "9"],
+        ] {
+            assert!(args(bad).is_err(), "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn the_file_gives_the_ir_table_and_ros_args_the_namespace() {
+        let f: RelayFileConfig = toml::from_str(
+            "seed = 3\n[world.proximity]\nresponse = [[0.0, 1000.0, 0.0], [0.05, 50.0, 0.0]]\n",
+        )
+        .unwrap();
+        let a = Args::try_parse_from(["x", "--robot-id", "0"]).unwrap();
+        let s = Settings::resolve(&a, &f, None).unwrap();
+        assert_eq!(s.proximity.clear_value(), 50.0);
+        let (_, ros) = epuck_interfaces::ros_args::split(
+            ["x", "--ros-args", "-r", "__ns:=/lab_0"].map(std::ffi::OsString::from),
+        )
+        .unwrap();
+        let s = s.with_ros_args(&a, &ros).unwrap();
+        assert_eq!(s.intensity_topic, ("/lab_0".into(), "intensity".into()));
+        let (_, bad) = epuck_interfaces::ros_args::split(
+            ["x", "--ros-args", "-p", "gain:=1"].map(std::ffi::OsString::from),
+        )
+        .unwrap();
+        assert!(s.with_ros_args(&a, &bad).unwrap_err().contains("gain"));
+        let broken: RelayFileConfig = toml::from_str("[world.proximity]\nresponse = []\n").unwrap();
+        assert!(Settings::resolve(&a, &broken, None).is_err());
+    }
+}

@@ -1,0 +1,152 @@
+//! The swap-in path for real robots: an rclpy node plays an e-puck driver (odom, ps0..ps7,
+//! intensity with the sensor-data QoS), `epuck_relay_node` turns its topics into
+//! `observation`, and an unchanged search node answers with `cmd_vel`. Starts DDS
+//! participants: run inside `tools/netns-run` (as `tools/test` does).
+
+#[path = "../../tests/support/ros_env.rs"]
+mod ros_env;
+
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use clap::Parser;
+use epuck_sim::config::ProximityConfig;
+use ros_env::{collect, python, require_private_netns};
+use ros2_client::{Context, ContextOptions};
+
+const DOMAIN: u16 = 41;
+
+/// An unchanged search node for robot 2 (fixed parameters) on its own thread; the returned
+/// sender stops it.
+fn search_node() -> (
+    tokio::sync::watch::Sender<bool>,
+    std::thread::JoinHandle<epuck_search::node::dds::Summary>,
+) {
+    let args = epuck_search::node::Args::try_parse_from([
+        "epuck_search_node",
+        "--robot-id",
+        "2",
+        "--parameter-source",
+        "fixed",
+        "--no-parameter-services",
+    ])
+    .unwrap();
+    let settings = epuck_search::node::Settings::resolve(
+        &args,
+        &epuck_search::node::SearchFileConfig::default(),
+        None,
+    )
+    .unwrap();
+    let (tx, rx) = tokio::sync::watch::channel(false);
+    let handle = std::thread::spawn(move || {
+        let context = Context::with_options(ContextOptions::new().domain_id(DOMAIN)).unwrap();
+        let runtime = tokio::runtime::Builder::new_current_thread()
+            .enable_time()
+            .build()
+            .unwrap();
+        tokio::task::LocalSet::new()
+            .block_on(
+                &runtime,
+                epuck_search::node::dds::run(context, settings, rx),
+            )
+            .expect("search node")
+    });
+    (tx, handle)
+}
+
+#[test]
+fn a_driver_s_topics_reach_an_unchanged_search_node_through_the_relay() {
+    require_private_netns();
+    let relay = Command::new(env!("CARGO_BIN_EXE_epuck_relay_node"))
+        .args(["--robot-id", "2"])
+        .env("ROS_DOMAIN_ID", DOMAIN.to_string())
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start epuck_relay_node");
+    let relay_pid = relay.id();
+    let (stop_search, search) = search_node();
+    let out = python(
+        "fake_driver.py",
+        &[
+            "--ns",
+            "/epuck_2",
+            "--observations",
+            "20",
+            "--nan-odom-at",
+            "10",
+        ],
+        true,
+        DOMAIN,
+        Duration::from_secs(120),
+    );
+    stop_search.send(true).unwrap();
+    let search = search.join().expect("search node thread");
+    // SAFETY: kill(2) on our child.
+    unsafe {
+        libc::kill(relay_pid as libc::pid_t, libc::SIGTERM);
+    }
+    let relay = collect(relay, Duration::from_secs(20), "epuck_relay_node");
+    assert!(
+        relay.status.success(),
+        "relay: {}\n{}",
+        relay.status,
+        relay.stderr
+    );
+    assert!(out.status.success(), "{}\n{}", out.stdout, out.stderr);
+
+    let j = out.json();
+    let sent = j["sent"].as_object().unwrap();
+    let observations = j["observations"].as_array().unwrap();
+    assert!(observations.len() >= 20, "{j}");
+    let table = ProximityConfig::default();
+    let near = table.response_at(f64::from(0.03f32)).0;
+    for o in observations {
+        let stamp = o["stamp_ns"].as_u64().unwrap().to_string();
+        let x = sent
+            .get(&stamp)
+            .unwrap_or_else(|| panic!("observation stamped {stamp} answers no valid odometry"))
+            .as_f64()
+            .unwrap();
+        assert_eq!(o["x"].as_f64().unwrap(), x, "{o}");
+        assert_eq!(o["y"].as_f64().unwrap(), 0.2);
+        assert!((o["heading"].as_f64().unwrap() - 0.3).abs() < 1e-12, "{o}");
+        assert_eq!(o["intensity"].as_f64().unwrap(), 42.0);
+        assert_eq!(o["frame"].as_str().unwrap(), "epuck_2/base_link");
+        let p: Vec<f64> = o["proximity"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        for (k, v) in p.iter().enumerate() {
+            let want = if k == 1 { near } else { table.clear_value() };
+            assert_eq!(*v, want, "ps{k} in {o}");
+        }
+        assert_eq!(o["neighbours"].as_u64(), Some(0));
+    }
+    let commands = j["commands"].as_array().unwrap();
+    assert!(commands.len() >= 20, "{j}");
+    assert!(
+        commands
+            .iter()
+            .flat_map(|c| c.as_array().unwrap())
+            .all(|v| v.as_f64().is_some_and(f64::is_finite)),
+        "{commands:?}"
+    );
+    assert!(search.counters.observations >= 20, "{search:?}");
+
+    let line = relay
+        .stderr
+        .lines()
+        .find_map(|l| l.strip_prefix("[epuck_relay_node] done: "))
+        .unwrap_or_else(|| panic!("no summary\n{}", relay.stderr));
+    let summary: serde_json::Value = serde_json::from_str(line).unwrap();
+    assert_eq!(summary["rejected_odometry"], 1, "{summary}");
+    assert_eq!(summary["malformed_messages"], 0, "{summary}");
+    assert!(
+        summary["observations"].as_u64().unwrap() >= observations.len() as u64,
+        "{summary}"
+    );
+}
