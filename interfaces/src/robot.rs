@@ -209,6 +209,14 @@ pub struct Observation<'a> {
     pub neighbours: &'a dyn NeighbourSensor,
 }
 
+/// Control steps in `duration_s` at `control_step_s` per step: the quotient rounded to the
+/// nearest whole step. The one rule by which every part counts an evaluation (§4.1: 120 s
+/// at 64 ms = 1875 steps), so the in-process run, the simulator node and the adapters agree
+/// on where an evaluation ends even when the two do not divide.
+pub fn control_steps(duration_s: f64, control_step_s: f64) -> f64 {
+    (duration_s / control_step_s).round()
+}
+
 /// Wrap an angle to (−π, π].
 pub fn wrap_angle(angle_rad: f64) -> f64 {
     // Most angles are already in range; `%` is a libm `fmod` call.

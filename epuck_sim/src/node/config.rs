@@ -249,7 +249,7 @@ pub enum ConfigError {
 
 /// Steps in one evaluation, rounded as the in-process run rounds them.
 pub fn steps_per_evaluation(evaluation_s: f64, control_step_s: f64) -> Result<u64, ConfigError> {
-    let steps = (evaluation_s / control_step_s).round();
+    let steps = epuck_interfaces::robot::control_steps(evaluation_s, control_step_s);
     if !(evaluation_s.is_finite() && evaluation_s > 0.0 && (1.0..1e15).contains(&steps)) {
         return Err(ConfigError::Invalid(format!(
             "evaluation_s must be finite and at least one control step ({control_step_s} s), got {evaluation_s}"

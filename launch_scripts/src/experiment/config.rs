@@ -88,7 +88,7 @@ impl AdaptationConfig {
     /// Control steps per evaluation: `evaluation_s / control_step_s`, rounded (1875 for
     /// the paper's 120 s at 64 ms).
     pub fn steps_per_evaluation(&self) -> u64 {
-        (self.evaluation_s / self.world.control_step_s).round() as u64
+        epuck_interfaces::robot::control_steps(self.evaluation_s, self.world.control_step_s) as u64
     }
 
     /// Check every part and that the parts agree with each other.

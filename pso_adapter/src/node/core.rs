@@ -14,6 +14,7 @@
 
 use epuck_interfaces::msg::builtin_interfaces::Time;
 use epuck_interfaces::msg::epuck::{ParticleState as ParticleStateMsg, SearchParameters};
+use epuck_interfaces::robot::control_steps;
 use epuck_search::{ParamError, ParamRanges};
 use rand::Rng;
 
@@ -59,7 +60,12 @@ pub struct AdapterSetup {
 impl AdapterSetup {
     /// The evaluation as the simulator counts it: a whole number of sample periods.
     pub fn effective_evaluation_s(&self) -> f64 {
-        (self.evaluation_s / self.sample_period_s).round() * self.sample_period_s
+        self.steps_per_evaluation() * self.sample_period_s
+    }
+
+    /// Samples (control steps) in one evaluation ([`control_steps`]).
+    pub fn steps_per_evaluation(&self) -> f64 {
+        control_steps(self.evaluation_s, self.sample_period_s)
     }
 
     fn adapter_config(&self) -> AdapterConfig {

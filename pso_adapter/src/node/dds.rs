@@ -112,8 +112,7 @@ pub async fn run(
     };
     let mut states = Box::pin(states_in.async_stream());
 
-    let expected_samples =
-        (settings.setup.effective_evaluation_s() / settings.setup.sample_period_s).round() as u64;
+    let expected_samples = settings.setup.steps_per_evaluation() as u64;
     let carry_out = |outs: Vec<Output>, summary: &mut Summary, write: &mut WarnCounter| {
         for o in outs {
             match o {
