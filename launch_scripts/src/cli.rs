@@ -7,7 +7,6 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use epuck_sim::Scenario;
-use indicatif::{ProgressBar, ProgressStyle};
 use pso_adapter::Neighbourhood;
 
 mod reproduce;
@@ -272,18 +271,7 @@ fn adapt(args: &AdaptArgs) -> Result<()> {
     let mut recorder = RunRecorder::create(&out, &config, args.force)?;
     let started = Instant::now();
     let mut adaptation = Adaptation::new(config.clone())?;
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(config.iterations as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {pos}/{len} iterations, ETA {eta}  {msg}",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
+    let bar = crate::experiment::iterations_bar(config.iterations, args.quiet);
     let mut summary = Summary {
         tool: format!("swarm {}", env!("CARGO_PKG_VERSION")),
         config: config.clone(),

@@ -170,3 +170,21 @@ impl RunRecorder {
         write_atomic(&self.dir.join(Self::SUMMARY_JSON), &json)
     }
 }
+
+/// The progress bar of a run, one tick per PSO iteration (hidden with `quiet`): the same
+/// for `swarm adapt` and `swarm launch`, which write the same files.
+pub fn iterations_bar(iterations: usize, quiet: bool) -> indicatif::ProgressBar {
+    let bar = if quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(iterations as u64)
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} iterations, ETA {eta}  {msg}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    bar
+}

@@ -18,7 +18,7 @@ use anyhow::{Context as _, Result, bail};
 use epuck_interfaces::dds as shared;
 use epuck_interfaces::msg::epuck::{ParticleState, SwarmStatus};
 use futures::StreamExt;
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 use ros2_client::{Context, ContextOptions, NodeName, NodeOptions};
 use serde::Serialize;
 use tokio::sync::watch;
@@ -180,18 +180,7 @@ pub fn run(config: &AdaptationConfig, options: &LaunchOptions) -> Result<LaunchR
         }
     }
 
-    let bar = if options.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(config.iterations as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {pos}/{len} iterations, ETA {eta}  {msg}",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
+    let bar = crate::experiment::iterations_bar(config.iterations, options.quiet);
     bar.set_message("waiting for every robot to connect");
 
     let mut summary = Summary {
