@@ -10,4 +10,4 @@ pub use adaptation::{
     Adaptation, AdaptationError, BestFound, Evaluation, EvaluationProfile, IterationOutcome,
 };
 pub use config::{AdaptationConfig, BetweenEvaluations, ConfigError};
-pub use record::{BestParticle, IterationRow, RunRecorder, Summary, iterations_bar};
+pub use record::{BestParticle, IterationRow, RunRecorder, Summary, iterations_bar, println_above};

@@ -169,7 +169,7 @@ impl Progress for Bar {
         self.message();
     }
     fn rejected(&self, reason: &str) {
-        self.bar.println(format!("warning: {reason}"));
+        crate::experiment::println_above(&self.bar, format!("warning: {reason}"));
     }
 }
 

@@ -188,3 +188,13 @@ pub fn iterations_bar(iterations: usize, quiet: bool) -> indicatif::ProgressBar 
     );
     bar
 }
+
+/// `line` above the bar; on stderr when the bar is not drawn (stderr is not a terminal, or
+/// `quiet`), so that warnings and per-iteration lines still reach a log file.
+pub fn println_above(bar: &indicatif::ProgressBar, line: impl AsRef<str>) {
+    if bar.is_hidden() {
+        eprintln!("{}", line.as_ref());
+    } else {
+        bar.println(line);
+    }
+}

@@ -23,7 +23,7 @@ use ros2_client::{Context, ContextOptions, NodeName, NodeOptions};
 use serde::Serialize;
 use tokio::sync::watch;
 
-use crate::experiment::{AdaptationConfig, IterationRow, RunRecorder, Summary};
+use crate::experiment::{AdaptationConfig, IterationRow, RunRecorder, Summary, println_above};
 use monitor::Monitor;
 use plan::Stepping;
 
@@ -200,6 +200,7 @@ pub fn run(config: &AdaptationConfig, options: &LaunchOptions) -> Result<LaunchR
             &mut recorder,
             &mut summary,
             &bar,
+            options.quiet,
             &sim,
             &interrupted,
             started,
@@ -299,6 +300,7 @@ async fn watch_run(
     recorder: &mut RunRecorder,
     summary: &mut Summary,
     bar: &ProgressBar,
+    quiet: bool,
     sim: &std::thread::JoinHandle<Result<epuck_sim::node::Summary, epuck_sim::node::NodeError>>,
     interrupted: &AtomicBool,
     started: Instant,
@@ -336,7 +338,7 @@ async fn watch_run(
                     if let Err(e) = monitor.on_state(&m) {
                         ignored += 1;
                         if ignored <= 10 {
-                            bar.println(format!("swarm launch: particle state ignored: {e}"));
+                            println_above(bar, format!("swarm launch: particle state ignored: {e}"));
                         }
                     }
                 }
@@ -373,14 +375,20 @@ async fn watch_run(
             summary.wall_time_s = started.elapsed().as_secs_f64();
             recorder.write_summary(summary)?;
             bar.inc(1);
-            bar.println(format!(
-                "iteration {:>3}: fitness {:.4} (pbest {:.4}), targets found {} / {}",
-                row.iteration,
-                row.new_fitness_mean,
-                row.pbest_fitness_mean,
-                row.new_targets_found,
-                row.pbest_targets_found
-            ));
+            if !quiet {
+                println_above(
+                    bar,
+                    format!(
+                        "iteration {:>3}: fitness {:.4} (pbest {:.4}), targets found {} / {}, {:.1}x real time",
+                        row.iteration,
+                        row.new_fitness_mean,
+                        row.pbest_fitness_mean,
+                        row.new_targets_found,
+                        row.pbest_targets_found,
+                        monitor.last_status().map_or(0.0, |s| s.real_time_factor)
+                    ),
+                );
+            }
         }
         if monitor.completed() >= total {
             break;
