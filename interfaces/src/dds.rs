@@ -134,6 +134,21 @@ impl WarnCounter {
     }
 }
 
+/// SIGINT / SIGTERM: the first calls `first` (stop cleanly), a second exits at once with
+/// 130. A handler that cannot be installed is reported, not fatal. Every binary of the
+/// project stops this way.
+pub fn on_interrupt(exe: &str, first: impl Fn() + Send + 'static) {
+    let armed = std::sync::atomic::AtomicBool::new(true);
+    if let Err(e) = ctrlc::set_handler(move || {
+        if !armed.swap(false, std::sync::atomic::Ordering::Relaxed) {
+            std::process::exit(130);
+        }
+        first();
+    }) {
+        eprintln!("{exe}: cannot install the signal handler: {e}");
+    }
+}
+
 /// The shared end of a node binary's `main`, once its settings are resolved: a DDS
 /// participant on `domain_id`, SIGINT/SIGTERM turning `stop` true (a second signal exits at
 /// once with 130), a single-threaded tokio runtime with a `LocalSet` running `run`, and the
@@ -158,15 +173,9 @@ where
         }
     };
     let (stop_tx, stop) = tokio::sync::watch::channel(false);
-    let first = std::sync::atomic::AtomicBool::new(true);
-    if let Err(e) = ctrlc::set_handler(move || {
-        if !first.swap(false, std::sync::atomic::Ordering::Relaxed) {
-            std::process::exit(130);
-        }
+    on_interrupt(exe, move || {
         let _ = stop_tx.send(true);
-    }) {
-        eprintln!("{exe}: cannot install the signal handler: {e}");
-    }
+    });
     let runtime = match tokio::runtime::Builder::new_current_thread()
         .enable_time()
         .build()

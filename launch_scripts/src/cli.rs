@@ -272,15 +272,7 @@ fn adapt(args: &AdaptArgs) -> Result<()> {
     let started = Instant::now();
     let mut adaptation = Adaptation::new(config.clone())?;
     let bar = crate::experiment::iterations_bar(config.iterations, args.quiet);
-    let mut summary = Summary {
-        tool: format!("swarm {}", env!("CARGO_PKG_VERSION")),
-        config: config.clone(),
-        completed_iterations: 0,
-        complete: false,
-        wall_time_s: 0.0,
-        best_particle: None,
-        error: None,
-    };
+    let mut summary = Summary::started(format!("swarm {}", env!("CARGO_PKG_VERSION")), &config);
     let mut last_row = None;
     while !adaptation.is_done() {
         let outcome = match adaptation.run_iteration() {

@@ -131,16 +131,9 @@ pub fn main() -> ExitCode {
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = Arc::clone(&stop);
-        let first = AtomicBool::new(true);
-        if let Err(e) = ctrlc::set_handler(move || {
-            if !first.swap(false, Ordering::Relaxed) {
-                // Second signal: leave now.
-                std::process::exit(130);
-            }
+        epuck_interfaces::dds::on_interrupt("epuck_sim_node", move || {
             stop.store(true, Ordering::Relaxed);
-        }) {
-            eprintln!("epuck_sim_node: cannot install the signal handler: {e}");
-        }
+        });
     }
     let summary_json = settings.summary_json;
     match run(settings, stop) {

@@ -178,10 +178,8 @@ static STOP: AtomicBool = AtomicBool::new(false);
 /// Ctrl-C (and SIGTERM): the first stops cleanly (runs in progress are dropped, finished
 /// ones are stored), the second exits at once.
 fn install_stop_handler() {
-    let _ = ctrlc::set_handler(|| {
-        if STOP.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
-        }
+    epuck_interfaces::dds::on_interrupt("swarm reproduce", || {
+        STOP.store(true, Ordering::SeqCst);
         eprintln!(
             "\nstopping: finished runs are stored; rerun the same command to continue (Ctrl-C again to quit now)"
         );

@@ -108,6 +108,21 @@ pub struct Summary {
     pub error: Option<String>,
 }
 
+impl Summary {
+    /// The summary of a run of `tool` that has not completed an iteration yet.
+    pub fn started(tool: String, config: &AdaptationConfig) -> Self {
+        Self {
+            tool,
+            config: config.clone(),
+            completed_iterations: 0,
+            complete: false,
+            wall_time_s: 0.0,
+            best_particle: None,
+            error: None,
+        }
+    }
+}
+
 /// Writes `path` atomically: a temporary file in the same directory, fsync, rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let dir = path.parent().unwrap_or(Path::new("."));

@@ -103,15 +103,7 @@ pub fn run(config: &AdaptationConfig, options: &LaunchOptions) -> Result<LaunchR
     let interrupted = Arc::new(AtomicBool::new(false));
     {
         let flag = Arc::clone(&interrupted);
-        let first = AtomicBool::new(true);
-        if let Err(e) = ctrlc::set_handler(move || {
-            if !first.swap(false, Ordering::Relaxed) {
-                std::process::exit(130);
-            }
-            flag.store(true, Ordering::Relaxed);
-        }) {
-            eprintln!("swarm launch: cannot install the signal handler: {e}");
-        }
+        shared::on_interrupt("swarm launch", move || flag.store(true, Ordering::Relaxed));
     }
 
     // The simulator steps on a thread of its own (its loop is busy; the robots' nodes and
@@ -183,15 +175,10 @@ pub fn run(config: &AdaptationConfig, options: &LaunchOptions) -> Result<LaunchR
     let bar = crate::experiment::iterations_bar(config.iterations, options.quiet);
     bar.set_message("waiting for every robot to connect");
 
-    let mut summary = Summary {
-        tool: format!("swarm {} launch", env!("CARGO_PKG_VERSION")),
-        config: config.clone(),
-        completed_iterations: 0,
-        complete: false,
-        wall_time_s: 0.0,
-        best_particle: None,
-        error: None,
-    };
+    let mut summary = Summary::started(
+        format!("swarm {} launch", env!("CARGO_PKG_VERSION")),
+        config,
+    );
     let monitor_result = local.block_on(
         &runtime,
         watch_run(
@@ -481,10 +468,9 @@ pub fn run_robot(
     let context = Context::with_options(ContextOptions::new().domain_id(domain_id))
         .map_err(|e| anyhow::anyhow!("create DDS participant: {e:?}"))?;
     let (stop_tx, stop) = watch::channel(false);
-    ctrlc::set_handler(move || {
+    shared::on_interrupt("swarm robot", move || {
         let _ = stop_tx.send(true);
-    })
-    .context("installing the signal handler")?;
+    });
     let search = plan::search_settings(config, robot_id, domain_id, parameter_services, false);
     let adapter = plan::adapter_settings(config, robot_id, domain_id, false)?;
     let runtime = tokio::runtime::Builder::new_current_thread()
