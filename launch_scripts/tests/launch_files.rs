@@ -90,10 +90,19 @@ fn the_launch_file_starts_the_launchers_nodes_with_flags_the_binaries_have() {
     );
 
     // Every flag the file passes exists on that executable.
+    check_flags(&nodes);
+}
+
+/// Every flag a launch file passes exists on that executable.
+fn check_flags(nodes: &[((String, String, String), BTreeSet<String>)]) {
     let flags: BTreeMap<&str, BTreeSet<String>> = [
         (
             "epuck_sim_node",
             long_flags(epuck_sim::node::Args::command()),
+        ),
+        (
+            "epuck_relay_node",
+            long_flags(epuck_sim::relay::Args::command()),
         ),
         (
             "epuck_search_node",
@@ -106,11 +115,50 @@ fn the_launch_file_starts_the_launchers_nodes_with_flags_the_binaries_have() {
     ]
     .into_iter()
     .collect();
-    for ((_, exe, _), used) in &nodes {
-        let known = &flags[exe.as_str()];
+    for ((_, exe, _), used) in nodes {
+        let known = flags
+            .get(exe.as_str())
+            .unwrap_or_else(|| panic!("unknown executable {exe}"));
         for f in used {
             assert!(known.contains(f), "{exe} has no {f} (has {known:?})");
         }
+    }
+}
+
+#[test]
+fn the_real_robot_launch_file_swaps_the_simulator_for_relays_and_keeps_the_robot_nodes() {
+    let sim = read("launch/swarm.launch.py");
+    let real = read("launch/real_robots.launch.py");
+    let config = AdaptationConfig::default();
+    let planned: BTreeSet<(String, String, String)> = plan::plan(&config)
+        .iter()
+        .filter(|n| n.package != "epuck_sim")
+        .map(|n| (n.package.into(), n.executable.into(), n.name.into()))
+        .chain([(
+            "epuck_sim".to_string(),
+            "epuck_relay_node".to_string(),
+            epuck_sim::relay::NODE_NAME.to_string(),
+        )])
+        .collect();
+    let nodes = launch_nodes(&real);
+    let launched: BTreeSet<_> = nodes.iter().map(|(k, _)| k.clone()).collect();
+    assert_eq!(launched, planned, "real-robot launch file vs plan");
+    check_flags(&nodes);
+    assert!(real.contains(&format!("NAMESPACE_PREFIX = \"{NAMESPACE_PREFIX}\"")));
+    assert!(real.contains("ns = \"/%s_%d\" % (NAMESPACE_PREFIX, i)"));
+    // The search and adapter nodes are started exactly as with the simulator.
+    for exe in ["epuck_search_node", "pso_adapter_node"] {
+        let call = |text: &str| {
+            let (_, after) = text
+                .split_once(&format!("executable=\"{exe}\""))
+                .unwrap_or_else(|| panic!("no {exe}"));
+            after[..after.find("))").unwrap()].to_string()
+        };
+        assert_eq!(
+            call(&real),
+            call(&sim),
+            "{exe} differs between the launch files"
+        );
     }
 }
 
@@ -140,16 +188,20 @@ fn the_parameter_file_gives_the_search_nodes_the_planned_parameters() {
 }
 
 #[test]
-fn the_launch_file_is_valid_python() {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("launch/swarm.launch.py");
-    let out = std::process::Command::new("python3")
-        .args(["-c", "import ast, sys; ast.parse(open(sys.argv[1]).read())"])
-        .arg(&path)
-        .output()
-        .expect("python3 is needed to check the launch file's syntax");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+fn the_launch_files_are_valid_python() {
+    for name in ["swarm.launch.py", "real_robots.launch.py"] {
+        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("launch")
+            .join(name);
+        let out = std::process::Command::new("python3")
+            .args(["-c", "import ast, sys; ast.parse(open(sys.argv[1]).read())"])
+            .arg(&path)
+            .output()
+            .expect("python3 is needed to check the launch file's syntax");
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
 }
