@@ -15,9 +15,12 @@ fn read(rel: &str) -> String {
     std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
+/// A `Node(...)` call: (package, executable, name) and the `--flags` it passes.
+type LaunchedNode = ((String, String, String), BTreeSet<String>);
+
 /// The `Node(...)` calls of the launch file: (package, executable, name) and the
 /// `--flags` in each call's text.
-fn launch_nodes(text: &str) -> Vec<((String, String, String), BTreeSet<String>)> {
+fn launch_nodes(text: &str) -> Vec<LaunchedNode> {
     let field = |chunk: &str, key: &str| -> String {
         let start = chunk
             .find(&format!("{key}=\""))
@@ -94,7 +97,7 @@ fn the_launch_file_starts_the_launchers_nodes_with_flags_the_binaries_have() {
 }
 
 /// Every flag a launch file passes exists on that executable.
-fn check_flags(nodes: &[((String, String, String), BTreeSet<String>)]) {
+fn check_flags(nodes: &[LaunchedNode]) {
     let flags: BTreeMap<&str, BTreeSet<String>> = [
         (
             "epuck_sim_node",
