@@ -417,6 +417,19 @@ fn colcon_builds_every_ros_package() {
             "launch_scripts: no share/launch_scripts/{dir} ([package.metadata.ros] install_to_share)"
         );
     }
+    for file in [
+        "launch/swarm.launch.py",
+        "launch/real_robots.launch.py",
+        "config/search_params.yaml",
+    ] {
+        assert!(
+            install
+                .join("launch_scripts/share/launch_scripts")
+                .join(file)
+                .is_file(),
+            "launch_scripts: {file} not installed"
+        );
+    }
 
     // Every executable of every Rust ROS package, with the features it was built with.
     let mut executables: BTreeSet<(String, String)> = BTreeSet::new();
