@@ -244,3 +244,25 @@ mod tests {
         assert!(params_from_yaml("[1, 2", "/a", "b").is_err());
     }
 }
+
+/// The flags every per-robot node binary shares (flattened into its own `Args`): which
+/// robot it serves and the robots' namespace prefix.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RobotArgs {
+    /// The robot's index: the node lives in `/<prefix>_<robot-id>`.
+    #[arg(long)]
+    pub robot_id: usize,
+    /// Namespace prefix of the robots, `/<prefix>_<i>`.
+    #[arg(long, default_value = "epuck")]
+    pub namespace_prefix: String,
+}
+
+impl RobotArgs {
+    /// `/<prefix>_<robot-id>`, the prefix checked against ROS 2 name rules.
+    pub fn namespace(&self) -> Result<String, String> {
+        Ok(crate::naming::robot_namespace(
+            &crate::naming::normalise_prefix(&self.namespace_prefix)?,
+            self.robot_id,
+        ))
+    }
+}

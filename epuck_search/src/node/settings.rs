@@ -8,6 +8,7 @@ use std::time::Duration;
 use clap::Parser;
 use epuck_interfaces::naming;
 use epuck_interfaces::robot::EpuckGeometry;
+use epuck_interfaces::ros_args::RobotArgs;
 use serde::Deserialize;
 
 use super::core::ParameterSource;
@@ -29,11 +30,8 @@ pub const NODE_NAME: &str = "epuck_search";
                   the environment (default 0)."
 )]
 pub struct Args {
-    /// The robot's index: the node lives in `/<prefix>_<robot-id>`.
-    #[arg(long)]
-    pub robot_id: usize,
-    #[arg(long, default_value = "epuck")]
-    pub namespace_prefix: String,
+    #[command(flatten)]
+    pub robot: RobotArgs,
     /// Master seed of the run; the controller's random stream is derived from it and the
     /// robot id as in the in-process run.
     #[arg(long)]
@@ -161,11 +159,8 @@ impl Settings {
                 )
             })?;
         Ok(Self {
-            robot_id: args.robot_id,
-            namespace: naming::robot_namespace(
-                &naming::normalise_prefix(&args.namespace_prefix)?,
-                args.robot_id,
-            ),
+            robot_id: args.robot.robot_id,
+            namespace: args.robot.namespace()?,
             controller,
             initial,
             source: args.parameter_source,

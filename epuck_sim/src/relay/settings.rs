@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use clap::Parser;
 use epuck_interfaces::naming;
 use epuck_interfaces::robot::Pose2;
+use epuck_interfaces::ros_args::RobotArgs;
 use serde::Deserialize;
 
 use crate::WorldConfig;
@@ -27,11 +28,8 @@ pub const NODE_NAME: &str = "observation_relay";
                   ROS_DOMAIN_ID is read from the environment (default 0)."
 )]
 pub struct Args {
-    /// The robot's index: the node lives in `/<prefix>_<robot-id>`.
-    #[arg(long)]
-    pub robot_id: usize,
-    #[arg(long, default_value = "epuck")]
-    pub namespace_prefix: String,
+    #[command(flatten)]
+    pub robot: RobotArgs,
     /// TOML file in the experiment's format (`swarm config`); only `world.proximity` (the IR
     /// response table that turns ranges back into raw values) is read.
     #[arg(long, value_name = "FILE")]
@@ -134,10 +132,7 @@ impl Settings {
                 args.max_age_s
             ));
         }
-        let namespace = naming::robot_namespace(
-            &naming::normalise_prefix(&args.namespace_prefix)?,
-            args.robot_id,
-        );
+        let namespace = args.robot.namespace()?;
         Ok(Self {
             intensity_topic: topic_in(&namespace, &args.intensity_topic)?,
             namespace,

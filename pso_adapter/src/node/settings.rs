@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use clap::Parser;
 use epuck_interfaces::naming;
+use epuck_interfaces::ros_args::RobotArgs;
 use epuck_search::{ControllerConfig, ParamRanges};
 use serde::Deserialize;
 
@@ -41,14 +42,12 @@ pub enum FitnessFrom {
     after_help = "ROS_DOMAIN_ID is read from the environment (default 0)."
 )]
 pub struct Args {
-    /// The robot's index (and its particle's): the node lives in `/<prefix>_<robot-id>`.
-    #[arg(long)]
-    pub robot_id: usize,
+    /// The robot (and its particle's index).
+    #[command(flatten)]
+    pub robot: RobotArgs,
     /// Swarm size (overrides `world.robots` of the file; one of the two is needed).
     #[arg(long)]
     pub robots: Option<usize>,
-    #[arg(long, default_value = "epuck")]
-    pub namespace_prefix: String,
     /// Master seed of the run; the particle's random stream is derived from it and the
     /// robot id as in the in-process run.
     #[arg(long)]
@@ -140,7 +139,7 @@ impl Settings {
             .or(file.world.robots)
             .ok_or("the swarm size is needed: --robots N, or world.robots in the --config file")?;
         let setup = AdapterSetup {
-            robot_id: args.robot_id,
+            robot_id: args.robot.robot_id,
             swarm_size,
             neighbourhood: args
                 .neighbourhood
@@ -167,10 +166,7 @@ impl Settings {
         };
         setup.validate()?;
         Ok(Self {
-            namespace: naming::robot_namespace(
-                &naming::normalise_prefix(&args.namespace_prefix)?,
-                args.robot_id,
-            ),
+            namespace: args.robot.namespace()?,
             setup,
             seed: args.seed.or(file.seed).unwrap_or(1),
             domain_id: naming::domain_id_from(ros_domain_id)?,
