@@ -74,8 +74,10 @@ fn a_driver_s_topics_reach_an_unchanged_search_node_through_the_relay() {
             "/epuck_2",
             "--observations",
             "20",
+            // Well after discovery (the driver waits for it, then 0.5 s), so that the relay
+            // has matched the odometry writer when the NaN comes.
             "--nan-odom-at",
-            "10",
+            "25",
         ],
         true,
         DOMAIN,

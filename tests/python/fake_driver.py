@@ -10,7 +10,8 @@ discovered. After --nan-odom-at messages one odometry message has a NaN
 position. Subscribes <ns>/observation (epuck_interfaces/Observation) and <ns>/cmd_vel
 (geometry_msgs/Twist) and prints one JSON line: the odometry sent (stamp -> x), the
 observations received (stamp, pose, intensity, proximity) and the commands received. Exit 0
-once --observations observations and as many commands have arrived, 2 on a timeout.
+once --observations observations and as many commands have arrived and the NaN odometry
+has been sent, 2 on a timeout.
 
 Run inside the private network namespace, through bin/ros-env (epuck_interfaces):
 tools/netns-run .venv-ros/bin/ros-env python ...
@@ -80,7 +81,8 @@ def main():
     k = 0
     next_at = time.monotonic()
     while time.monotonic() - start < args.timeout:
-        if len(observations) >= args.observations and len(commands) >= args.observations:
+        if (len(observations) >= args.observations and len(commands) >= args.observations
+                and k > args.nan_odom_at):
             break
         now = time.monotonic()
         if now >= next_at:
@@ -112,7 +114,8 @@ def main():
                 sent[str(stamp_ns(stamp))] = x
             k += 1
         rclpy.spin_once(node, timeout_sec=0.005)
-    done = len(observations) >= args.observations and len(commands) >= args.observations
+    done = (len(observations) >= args.observations and len(commands) >= args.observations
+            and k > args.nan_odom_at)
     print(json.dumps({
         "done": done, "odometry_sent": k, "sent": sent,
         "observations": observations, "commands": commands,
