@@ -67,6 +67,18 @@ impl Default for SearchParams {
 }
 
 impl SearchParams {
+    /// The parameters from `[step, rl_range, cw, ccw]` (unchecked: see [`Self::validate`]).
+    pub fn from_array(
+        [step_size_m, rl_range_m, cw_limit_rad, ccw_limit_rad]: [f64; PARAM_COUNT],
+    ) -> Self {
+        Self {
+            step_size_m,
+            rl_range_m,
+            cw_limit_rad,
+            ccw_limit_rad,
+        }
+    }
+
     /// The parameters in the paper's order, `[step, rl_range, cw, ccw]`.
     pub fn to_array(&self) -> [f64; PARAM_COUNT] {
         [
@@ -161,12 +173,7 @@ impl ParamRanges {
             let t = value.clamp(0.0, 1.0);
             out[i] = min + t * (max - min);
         }
-        Ok(SearchParams {
-            step_size_m: out[0],
-            rl_range_m: out[1],
-            cw_limit_rad: out[2],
-            ccw_limit_rad: out[3],
-        })
+        Ok(SearchParams::from_array(out))
     }
 
     /// Inverse of [`scale`](Self::scale): physical parameters back to `[0, 1]` coordinates.

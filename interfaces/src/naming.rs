@@ -1,5 +1,8 @@
 //! ROS 2 names and environment shared by every node: robot namespaces and `ROS_DOMAIN_ID`.
 
+/// The robots' namespace prefix unless a user names another: robot `i` is `/epuck_<i>`.
+pub const DEFAULT_PREFIX: &str = "epuck";
+
 /// The namespace prefix with exactly one leading `/`, checked against ROS 2 name rules
 /// (letters, digits, `_`, `/` between tokens, no `__`, no token starting with a digit), and
 /// such that `<prefix>_<i>` is a valid name too.

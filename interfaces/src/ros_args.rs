@@ -253,7 +253,7 @@ pub struct RobotArgs {
     #[arg(long)]
     pub robot_id: usize,
     /// Namespace prefix of the robots, `/<prefix>_<i>`.
-    #[arg(long, default_value = "epuck")]
+    #[arg(long, default_value = crate::naming::DEFAULT_PREFIX)]
     pub namespace_prefix: String,
 }
 

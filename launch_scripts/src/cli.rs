@@ -62,7 +62,7 @@ struct LaunchArgs {
     #[arg(long, value_enum, default_value_t = Processes::One)]
     processes: Processes,
     /// Lockstep: wall milliseconds the simulator waits for a step's commands.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = epuck_sim::node::config::DEFAULT_LOCKSTEP_TIMEOUT_MS)]
     lockstep_timeout_ms: u64,
     /// Longest wait, in wall seconds, for every robot to connect before the first step.
     #[arg(long, default_value_t = 60.0)]
@@ -76,6 +76,11 @@ struct LaunchArgs {
     /// parameter clients). Off by default: 13 more DDS endpoints per robot slow the run.
     #[arg(long)]
     parameter_services: bool,
+    /// Sim seconds a robot's PSO adapter waits for its neighbours' particle states before
+    /// it moves with those that came (the paper's synchronous PSO, with a bound so that a
+    /// missing neighbour never blocks the swarm).
+    #[arg(long, default_value_t = pso_adapter::AdapterConfig::default().neighbour_timeout_s)]
+    neighbour_timeout_s: f64,
 }
 
 #[derive(Debug, Args)]
@@ -87,6 +92,8 @@ struct RobotArgs {
     robot_id: usize,
     #[arg(long)]
     parameter_services: bool,
+    #[arg(long)]
+    neighbour_timeout_s: f64,
 }
 
 /// The options every run of an adaptation shares (`adapt` and `reproduce`): flags override
@@ -197,7 +204,12 @@ pub fn main() -> Result<()> {
                 .with_context(|| format!("reading {}", args.config.display()))?;
             let config = AdaptationConfig::from_toml(&text)
                 .with_context(|| format!("in {}", args.config.display()))?;
-            crate::launch::run_robot(&config, args.robot_id, args.parameter_services)
+            crate::launch::run_robot(
+                &config,
+                args.robot_id,
+                args.parameter_services,
+                args.neighbour_timeout_s,
+            )
         }
     }
 }
@@ -219,12 +231,19 @@ fn launch(args: &LaunchArgs) -> Result<()> {
     if !(1..=3_600_000).contains(&args.lockstep_timeout_ms) {
         anyhow::bail!("--lockstep-timeout-ms must be from 1 to 3600000");
     }
+    pso_adapter::AdapterConfig {
+        neighbour_timeout_s: args.neighbour_timeout_s,
+        ..Default::default()
+    }
+    .validate()
+    .context("--neighbour-timeout-s")?;
     let options = LaunchOptions {
         out: out.clone(),
         force: args.common.force,
         quiet: args.common.quiet,
         processes: args.processes,
         parameter_services: args.parameter_services,
+        neighbour_timeout_s: args.neighbour_timeout_s,
         stepping: Stepping {
             lockstep_timeout: Duration::from_millis(args.lockstep_timeout_ms),
             start_timeout: seconds("--start-timeout-s", args.start_timeout_s)?,

@@ -61,6 +61,7 @@ pub use neighbourhood::Neighbourhood;
 pub use params::PsoParams;
 pub use particle::{Particle, ParticleState, neighbourhood_best};
 pub use robot::{
-    AdapterAction, AdapterConfig, EvaluationKind, ParticleMessage, Rejected, RobotAdapter,
+    AdapterAction, AdapterConfig, EVALUATIONS_PER_ITERATION, EvaluationKind, ParticleMessage,
+    Rejected, RobotAdapter,
 };
-pub use swarm::Swarm;
+pub use swarm::{Swarm, best_index};

@@ -59,6 +59,10 @@ impl AdapterConfig {
     }
 }
 
+/// Evaluations per PSO iteration in the noise-resistant PSO (§4.1): the personal best's
+/// re-evaluation, then the new position's.
+pub const EVALUATIONS_PER_ITERATION: u32 = 2;
+
 /// Which of the iteration's two evaluations is running.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum EvaluationKind {

@@ -163,19 +163,11 @@ impl<R> Swarm<R> {
     /// lowest index). Particles without evaluations rank below all others;
     /// before the first step this is particle 0.
     pub fn best_particle(&self) -> (usize, &Particle) {
-        let key = |p: &Particle| {
-            if p.personal_best_evaluations() == 0 {
-                f64::NEG_INFINITY
-            } else {
-                p.personal_best_fitness()
-            }
-        };
-        let mut best = 0;
-        for (i, p) in self.particles.iter().enumerate().skip(1) {
-            if key(p) > key(&self.particles[best]) {
-                best = i;
-            }
-        }
+        let best = best_index(
+            self.particles
+                .iter()
+                .map(|p| (p.personal_best_evaluations(), p.personal_best_fitness())),
+        );
         (best, &self.particles[best])
     }
 
@@ -183,4 +175,26 @@ impl<R> Swarm<R> {
     pub fn rngs(&self) -> &[R] {
         &self.rngs
     }
+}
+
+/// The index of the best personal best among `(evaluations, fitness)` pairs, in particle
+/// order: the highest fitness, the lowest index on ties; a personal best never evaluated
+/// ranks below all others; 0 for none. One rule for the in-process [`Swarm`] and for the
+/// launcher, which reads the particles from the neighbourhood topic.
+pub fn best_index(personal_bests: impl IntoIterator<Item = (u32, f64)>) -> usize {
+    let key = |(evaluations, fitness): (u32, f64)| {
+        if evaluations == 0 {
+            f64::NEG_INFINITY
+        } else {
+            fitness
+        }
+    };
+    let mut best = (0, f64::NEG_INFINITY);
+    for (i, pb) in personal_bests.into_iter().enumerate() {
+        let k = key(pb);
+        if i == 0 || k > best.1 {
+            best = (i, k);
+        }
+    }
+    best.0
 }

@@ -47,12 +47,7 @@ fn with_param(params: SearchParams, name: &str, value: f64) -> SearchParams {
     if let Some(k) = PARAM_NAMES.iter().position(|n| *n == name) {
         a[k] = value;
     }
-    SearchParams {
-        step_size_m: a[0],
-        rl_range_m: a[1],
-        cw_limit_rad: a[2],
-        ccw_limit_rad: a[3],
-    }
+    SearchParams::from_array(a)
 }
 
 /// Checks one parameter value on its own (the set as a whole is checked again on use).

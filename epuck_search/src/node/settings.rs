@@ -57,7 +57,7 @@ pub struct Args {
     pub ccw_limit_rad: Option<f64>,
     /// Wall seconds an answer waits for the adapter's next parameters before it is given
     /// with the old ones.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = DEFAULT_PARAMETER_WAIT_S)]
     pub parameter_wait_s: f64,
     /// Do not offer the ROS parameter services.
     #[arg(long)]
@@ -67,6 +67,11 @@ pub struct Args {
     #[arg(long)]
     pub best_effort_inputs: bool,
 }
+
+/// Wall seconds an answer waits for the adapter's next assignment by default (the launcher
+/// uses it too): long enough for a particle exchange on a loaded machine, short enough that
+/// a vanished adapter costs little.
+pub const DEFAULT_PARAMETER_WAIT_S: f64 = 1.0;
 
 /// The part of the experiment's configuration file a search node reads.
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -201,12 +206,7 @@ impl Settings {
                 .as_f64()
                 .ok_or_else(|| format!("ROS parameter {name} must be a number, got {value:?}"))?;
         }
-        self.initial = SearchParams {
-            step_size_m: p[0],
-            rl_range_m: p[1],
-            cw_limit_rad: p[2],
-            ccw_limit_rad: p[3],
-        };
+        self.initial = SearchParams::from_array(p);
         self.initial.validate().map_err(|e| e.to_string())?;
         Ok(self)
     }

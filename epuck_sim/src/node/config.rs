@@ -37,6 +37,10 @@ impl ScenarioSpec {
 }
 
 /// The simulator's part of a configuration file. Every field has the paper's default.
+/// Lockstep: wall milliseconds the simulator waits for one step's commands unless told
+/// otherwise (`--lockstep-timeout-ms`; `swarm launch` has the same flag and default).
+pub const DEFAULT_LOCKSTEP_TIMEOUT_MS: u64 = 200;
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct SimFileConfig {
@@ -134,7 +138,7 @@ pub struct Args {
     #[arg(long)]
     pub scenario: Option<String>,
     /// Robot `i` lives under the namespace `<prefix>_<i>`; a leading `/` is implied.
-    #[arg(long, default_value = "epuck")]
+    #[arg(long, default_value = epuck_interfaces::naming::DEFAULT_PREFIX)]
     pub namespace_prefix: String,
     #[arg(long, value_enum, default_value_t = Mode::Lockstep)]
     pub mode: Mode,
@@ -143,7 +147,7 @@ pub struct Args {
     pub rate: f64,
     /// Lockstep: wall milliseconds to wait for the commands of one step before stepping
     /// with the last commands of the late robots.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = DEFAULT_LOCKSTEP_TIMEOUT_MS)]
     pub lockstep_timeout_ms: u64,
     /// Lockstep: stop waiting for a robot that missed this many steps in a row (its
     /// controller went away, or it only publishes now and then); its next command brings

@@ -91,6 +91,13 @@ impl AdaptationConfig {
         epuck_interfaces::robot::control_steps(self.evaluation_s, self.world.control_step_s) as u64
     }
 
+    /// Control steps per PSO iteration (its [`EVALUATIONS_PER_ITERATION`] evaluations).
+    ///
+    /// [`EVALUATIONS_PER_ITERATION`]: pso_adapter::EVALUATIONS_PER_ITERATION
+    pub fn steps_per_iteration(&self) -> u64 {
+        u64::from(pso_adapter::EVALUATIONS_PER_ITERATION) * self.steps_per_evaluation()
+    }
+
     /// Check every part and that the parts agree with each other.
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.world.validate()?;

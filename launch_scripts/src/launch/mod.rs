@@ -47,6 +47,8 @@ pub struct LaunchOptions {
     pub stepping: Stepping,
     /// Search nodes offer the ROS parameter services.
     pub parameter_services: bool,
+    /// Sim seconds an adapter waits for its neighbours' states before it moves without.
+    pub neighbour_timeout_s: f64,
 }
 
 /// Totals over the robots' nodes (one-process launches; per-robot processes log their own).
@@ -141,7 +143,13 @@ pub fn run(config: &AdaptationConfig, options: &LaunchOptions) -> Result<LaunchR
             for i in 0..n {
                 let s =
                     plan::search_settings(config, i, domain_id, options.parameter_services, true);
-                let a = plan::adapter_settings(config, i, domain_id, true)?;
+                let a = plan::adapter_settings(
+                    config,
+                    i,
+                    domain_id,
+                    true,
+                    options.neighbour_timeout_s,
+                )?;
                 search_tasks.push(local.spawn_local(epuck_search::node::dds::run(
                     context.clone(),
                     s,
@@ -167,6 +175,7 @@ pub fn run(config: &AdaptationConfig, options: &LaunchOptions) -> Result<LaunchR
                     i,
                     &logs,
                     options.parameter_services,
+                    options.neighbour_timeout_s,
                 )?);
             }
         }
@@ -408,6 +417,7 @@ fn spawn_robot(
     i: usize,
     logs: &Path,
     parameter_services: bool,
+    neighbour_timeout_s: f64,
 ) -> Result<Child> {
     let log = logs.join(format!("robot_{i}.log"));
     let file =
@@ -419,7 +429,9 @@ fn spawn_robot(
         .arg("--config")
         .arg(config)
         .arg("--robot-id")
-        .arg(i.to_string());
+        .arg(i.to_string())
+        .arg("--neighbour-timeout-s")
+        .arg(neighbour_timeout_s.to_string());
     if parameter_services {
         command.arg("--parameter-services");
     }
@@ -454,6 +466,7 @@ pub fn run_robot(
     config: &AdaptationConfig,
     robot_id: usize,
     parameter_services: bool,
+    neighbour_timeout_s: f64,
 ) -> Result<()> {
     config.validate()?;
     if robot_id >= config.world.robots {
@@ -472,7 +485,7 @@ pub fn run_robot(
         let _ = stop_tx.send(true);
     });
     let search = plan::search_settings(config, robot_id, domain_id, parameter_services, false);
-    let adapter = plan::adapter_settings(config, robot_id, domain_id, false)?;
+    let adapter = plan::adapter_settings(config, robot_id, domain_id, false, neighbour_timeout_s)?;
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_time()
         .build()

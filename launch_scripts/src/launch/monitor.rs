@@ -9,6 +9,9 @@ use epuck_search::SearchParams;
 
 use crate::experiment::{AdaptationConfig, Evaluation, IterationOutcome};
 
+/// Evaluations per iteration, as the global evaluation index counts them.
+const PER_ITERATION: u64 = pso_adapter::EVALUATIONS_PER_ITERATION as u64;
+
 /// Why a message was not used.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum Ignored {
@@ -59,7 +62,7 @@ impl Monitor {
     }
 
     pub fn on_status(&mut self, s: &SwarmStatus) {
-        let e = 2 * s.iteration + u64::from(s.evaluation);
+        let e = PER_ITERATION * s.iteration + u64::from(s.evaluation);
         let before = s
             .targets_found
             .saturating_sub(s.targets_found_in_evaluation);
@@ -99,7 +102,7 @@ impl Monitor {
         while let Some(states) = self.states.get(&self.next)
             && states.len() == n
         {
-            let e = 2 * self.next;
+            let e = PER_ITERATION * self.next;
             let (Some(&b0), Some(&b1), Some(&b2)) = (
                 self.found_before.get(&e),
                 self.found_before.get(&(e + 1)),
@@ -124,20 +127,12 @@ impl Monitor {
         found_before: [u64; 3],
     ) -> IterationOutcome {
         let states: Vec<&ParticleState> = states.values().collect();
-        let key = |s: &ParticleState| {
-            if s.personal_best_evaluations == 0 {
-                f64::NEG_INFINITY
-            } else {
-                s.personal_best_fitness
-            }
-        };
-        // As `Swarm::best_particle`: highest, first index on ties.
-        let mut best = 0;
-        for (i, s) in states.iter().enumerate().skip(1) {
-            if key(s) > key(states[best]) {
-                best = i;
-            }
-        }
+        // The in-process run's rule (`Swarm::best_particle`).
+        let best = pso_adapter::best_index(
+            states
+                .iter()
+                .map(|s| (s.personal_best_evaluations, s.personal_best_fitness)),
+        );
         let params: Vec<SearchParams> = states
             .iter()
             .map(|s| {
@@ -147,7 +142,7 @@ impl Monitor {
                     .unwrap_or_default()
             })
             .collect();
-        let steps = (iteration + 1) * 2 * self.config.steps_per_evaluation();
+        let steps = (iteration + 1) * self.config.steps_per_iteration();
         let it = usize::try_from(iteration).unwrap_or(usize::MAX);
         IterationOutcome {
             iteration: it,

@@ -19,7 +19,7 @@ use serde::Serialize;
 use crate::experiment::AdaptationConfig;
 
 /// The namespace prefix of every robot (`/epuck_<i>`).
-pub const NAMESPACE_PREFIX: &str = "epuck";
+pub const NAMESPACE_PREFIX: &str = naming::DEFAULT_PREFIX;
 
 /// How the launch runs the simulator's stepping.
 #[derive(Debug, Clone, Copy)]
@@ -49,7 +49,7 @@ pub fn sim_settings(
     let file = SimFileConfig {
         seed: Some(derive(config.seed, Stream::World, 0)),
         evaluation_s: config.evaluation_s,
-        evaluations_per_iteration: 2,
+        evaluations_per_iteration: pso_adapter::EVALUATIONS_PER_ITERATION,
         between_evaluations: config.between_evaluations,
         scenario: ScenarioSpec::Full(config.scenario.clone()),
         world: config.world.clone(),
@@ -57,7 +57,7 @@ pub fn sim_settings(
     };
     let mut s = epuck_sim::node::Settings::resolve(&args, file, None)?;
     s.domain_id = domain_id;
-    s.steps = Some(config.steps_per_evaluation() * 2 * config.iterations as u64);
+    s.steps = Some(config.steps_per_iteration() * config.iterations as u64);
     s.wait_for_robots = config.world.robots;
     // The search node and the adapter both read `observation`.
     s.start_readers = vec!["observation:2".into()];
@@ -91,7 +91,9 @@ pub fn search_settings(
         initial: SearchParams::default(),
         source: ParameterSource::Adapter,
         seed: config.seed,
-        parameter_wait: Duration::from_secs(1),
+        parameter_wait: Duration::from_secs_f64(
+            epuck_search::node::settings::DEFAULT_PARAMETER_WAIT_S,
+        ),
         parameter_services,
         best_effort_inputs: one_process,
         domain_id,
@@ -100,12 +102,14 @@ pub fn search_settings(
 
 /// Adapter node `i`: the run's PSO, ranges, evaluation length and neighbourhood; it takes
 /// its intensity samples from `observation` (same values as `intensity`, and one message
-/// less per robot and step: BENCHMARKS.md).
+/// less per robot and step: BENCHMARKS.md). `neighbour_timeout_s`: sim seconds a particle
+/// waits for its neighbours' states (the in-process swarm has no such wait).
 pub fn adapter_settings(
     config: &AdaptationConfig,
     i: usize,
     domain_id: u16,
     one_process: bool,
+    neighbour_timeout_s: f64,
 ) -> Result<pso_adapter::node::Settings> {
     let setup = AdapterSetup {
         robot_id: i,
@@ -116,7 +120,7 @@ pub fn adapter_settings(
         evaluation_s: config.evaluation_s,
         sample_period_s: config.world.control_step_s,
         max_intensity: config.world.emission.max_intensity,
-        neighbour_timeout_s: pso_adapter::AdapterConfig::default().neighbour_timeout_s,
+        neighbour_timeout_s,
     };
     setup.validate().map_err(anyhow::Error::msg)?;
     Ok(pso_adapter::node::Settings {
@@ -191,7 +195,7 @@ mod tests {
         assert_eq!(s.seed, derive(c.seed, Stream::World, 0));
         assert_eq!(s.wait_for_robots, 4);
         assert_eq!(s.domain_id, 3);
-        let a = adapter_settings(&c, 2, 0, false).unwrap();
+        let a = adapter_settings(&c, 2, 0, false, 5.0).unwrap();
         assert_eq!(a.namespace, "/epuck_2");
         assert_eq!(a.setup.swarm_size, 4);
         assert_eq!(

@@ -121,10 +121,6 @@ pub struct AdapterCore<R> {
     record: IterationRecord,
 }
 
-fn secs(t: Time) -> f64 {
-    t.as_nanos() as f64 * 1e-9
-}
-
 impl<R: Rng> AdapterCore<R> {
     pub fn new(setup: AdapterSetup, rng: R) -> Result<Self, String> {
         setup.validate()?;
@@ -147,7 +143,7 @@ impl<R: Rng> AdapterCore<R> {
 
     /// One intensity sample stamped `stamp`. Out-of-order samples are ignored.
     pub fn on_sample(&mut self, stamp: Time, intensity: f64) -> Result<Vec<Output>, PsoError> {
-        let now = secs(stamp);
+        let now = stamp.as_secs_f64();
         if self.last_sample.is_some_and(|(t, _)| now <= t) {
             return Ok(Vec::new());
         }
@@ -285,7 +281,7 @@ impl<R: Rng> AdapterCore<R> {
     ) -> Result<SearchParameters, ParamError> {
         let p = self.setup.ranges.scale(candidate)?;
         Ok(SearchParameters {
-            valid_from: Time::from_nanos((start_s * 1e9).round() as i64),
+            valid_from: Time::from_secs_f64(start_s),
             duration_s: self.setup.effective_evaluation_s(),
             iteration,
             evaluation: match evaluation {
