@@ -1,7 +1,7 @@
 //! The §3 search behaviour as a state machine.
 
-use crate::config::{ConfigError, ControllerConfig};
-use crate::params::{ParamError, SearchParams};
+use crate::{ConfigError, ControllerConfig};
+use crate::{ParamError, SearchParams};
 use epuck_interfaces::robot::{
     Observation, PROXIMITY_SENSORS, Pose2, ProximityReadings, VelocityCommand, wrap_angle,
 };

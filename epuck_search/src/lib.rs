@@ -40,14 +40,14 @@
 //!
 //! The four evolved parameters are [`SearchParams`]; [`ParamRanges`] maps the PSO's
 //! normalised `[0, 1]` particle positions to them as in §4.1. The fixed settings (speeds,
-//! control period, obstacle threshold) are [`ControllerConfig`].
+//! control period, obstacle threshold) are [`ControllerConfig`]. All three are part of the
+//! experiment's configuration ([`epuck_interfaces::config`]) and re-exported here.
 
-mod config;
 mod controller;
 #[cfg(feature = "ros")]
 pub mod node;
-mod params;
 
-pub use config::{ConfigError, ControllerConfig};
 pub use controller::{ChemotaxisController, ControllerError, Decision, Phase, SearchStats};
-pub use params::{PARAM_COUNT, PARAM_NAMES, ParamError, ParamRanges, SearchParams};
+pub use epuck_interfaces::config::{
+    ConfigError, ControllerConfig, PARAM_COUNT, PARAM_NAMES, ParamError, ParamRanges, SearchParams,
+};

@@ -2,48 +2,7 @@
 //! in-process driver and by the simulator node, so both runs treat robots and targets the
 //! same way.
 
-use std::fmt;
-use std::str::FromStr;
-
-use serde::{Deserialize, Serialize};
-
-use crate::{ScenarioPhase, SimError, World};
-
-/// What happens to robots and targets between two evaluations.
-///
-/// The paper (§4.1) does not say. [`Keep`](Self::Keep) is the default: robots evaluate one
-/// after another in the same arena, as they would on real hardware where nobody
-/// repositions fifty e-pucks every two minutes, and targets keep their places (found ones
-/// have already been moved by the world).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum BetweenEvaluations {
-    /// Robots stay where the last evaluation left them; targets stay.
-    #[default]
-    Keep,
-    /// Robots are placed again at random and all targets are re-placed at random.
-    Respawn,
-}
-
-impl fmt::Display for BetweenEvaluations {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Self::Keep => "keep",
-            Self::Respawn => "respawn",
-        })
-    }
-}
-
-impl FromStr for BetweenEvaluations {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "keep" => Ok(Self::Keep),
-            "respawn" => Ok(Self::Respawn),
-            _ => Err(format!("expected `keep` or `respawn`, got `{s}`")),
-        }
-    }
-}
+use crate::{BetweenEvaluations, ScenarioPhase, SimError, World};
 
 impl World {
     /// Prepare the world for an evaluation run under scenario phase `phase`:

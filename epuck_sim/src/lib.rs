@@ -6,30 +6,29 @@
 //! in-process experiment driver or the ROS 2 simulator node) and is deterministic for a
 //! seed. It has no I/O and knows nothing of controllers or PSO.
 //!
-//! Modules: [`config`] (every number, with the paper's and Webots' defaults),
-//! [`scenario`] (targets per phase), [`world`] (the state and its step), [`broad_phase`]
-//! (which pairs of robots can touch or see each other).
+//! Modules: [`world`] (the state and its step), [`evaluation`] (what happens between two
+//! evaluations), [`broad_phase`] (which pairs of robots can touch or see each other). The
+//! world's settings ([`WorldConfig`], with the paper's and Webots' defaults) and the
+//! scenarios ([`Scenario`]) are part of the experiment's configuration,
+//! [`epuck_interfaces::config`].
 
 pub mod broad_phase;
-pub mod config;
 pub mod evaluation;
 #[cfg(feature = "ros")]
 pub mod node;
 #[cfg(feature = "ros")]
 pub mod relay;
-pub mod scenario;
 pub mod world;
 
-pub use config::WorldConfig;
-pub use evaluation::BetweenEvaluations;
-pub use scenario::{Scenario, ScenarioPhase};
+pub use epuck_interfaces::config::world::ProximityConfig;
+pub use epuck_interfaces::config::{BetweenEvaluations, Scenario, ScenarioPhase, WorldConfig};
 pub use world::{RobotView, Target, World};
 
 /// What the world rejects.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum SimError {
-    #[error("invalid world configuration: {0}")]
-    Config(String),
+    #[error("invalid configuration: {0}")]
+    Config(#[from] epuck_interfaces::config::ConfigError),
     #[error("expected {expected} velocity commands (one per robot), got {got}")]
     CommandCount { expected: usize, got: usize },
     #[error(

@@ -26,7 +26,8 @@ use rapier2d::parry::{
 };
 use serde::{Deserialize, Serialize};
 
-use crate::{SimError, broad_phase::SweepAndPrune, config::WorldConfig};
+use crate::{SimError, WorldConfig, broad_phase::SweepAndPrune};
+use epuck_interfaces::config::ConfigError;
 
 /// Placement attempts per robot before giving up.
 const PLACEMENT_ATTEMPTS: usize = 10_000;
@@ -82,9 +83,11 @@ impl World {
     ) -> Result<Self, SimError> {
         config.validate()?;
         if !(power.is_finite() && power >= 0.0) {
-            return Err(SimError::Config(format!(
-                "target power must be finite and >= 0, got {power}"
-            )));
+            return Err(ConfigError::invalid(
+                "scenario.phases.power",
+                format!("must be finite and >= 0, got {power}"),
+            )
+            .into());
         }
         let n = config.robots;
         let (w, h) = (config.arena.width_m as f32, config.arena.height_m as f32);
@@ -196,9 +199,11 @@ impl World {
     /// (a scenario phase change, §5).
     pub fn set_targets(&mut self, count: usize, power: f64) -> Result<(), SimError> {
         if !(power.is_finite() && power >= 0.0) {
-            return Err(SimError::Config(format!(
-                "target power must be finite and >= 0, got {power}"
-            )));
+            return Err(ConfigError::invalid(
+                "scenario.phases.power",
+                format!("must be finite and >= 0, got {power}"),
+            )
+            .into());
         }
         self.targets.clear();
         for _ in 0..count {

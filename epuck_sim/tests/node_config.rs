@@ -25,17 +25,30 @@ fn write(name: &str, text: &str) -> std::path::PathBuf {
 #[test]
 fn a_bad_configuration_is_refused_with_a_message() {
     require_private_netns();
-    let bad = write("bad.toml", "[world]\nrobotz = 3\n");
-    let out = Sim::start(41, &["--config", bad.to_str().unwrap()]).wait(Duration::from_secs(20));
-    assert_eq!(out.status.code(), Some(2), "{}", out.stderr);
-    assert!(out.stderr.contains("robotz"), "{}", out.stderr);
+    // An unknown key anywhere in the experiment's file is an error naming it, also in a
+    // section the simulator does not use.
+    for (name, text, key) in [
+        ("bad.toml", "[world]\nrobotz = 3\n", "robotz"),
+        ("bad_pso.toml", "[pso]\nww = 0.5\n", "ww"),
+    ] {
+        let bad = write(name, text);
+        let out =
+            Sim::start(41, &["--config", bad.to_str().unwrap()]).wait(Duration::from_secs(20));
+        assert_eq!(out.status.code(), Some(2), "{}", out.stderr);
+        assert!(out.stderr.contains(key), "{}", out.stderr);
+        assert!(
+            out.stderr.contains(name),
+            "the error names the file: {}",
+            out.stderr
+        );
+        let _ = std::fs::remove_dir_all(bad.parent().unwrap());
+    }
     let out = Sim::start(41, &["--rate=-1", "--mode", "realtime"]).wait(Duration::from_secs(20));
     assert_eq!(out.status.code(), Some(2));
     assert!(out.stderr.contains("--rate"), "{}", out.stderr);
     let out = Sim::start(41, &["--robots", "5000"]).wait(Duration::from_secs(20));
     assert_eq!(out.status.code(), Some(1), "{}", out.stderr);
     assert!(out.stderr.contains("place"), "{}", out.stderr);
-    let _ = std::fs::remove_dir_all(bad.parent().unwrap());
 }
 
 #[test]
@@ -47,7 +60,7 @@ fn a_scenario_from_a_file_switches_phase_at_its_iteration() {
         r#"
             seed = 4
             evaluation_s = 0.64
-            iterations = 10          # the experiment's key: ignored, with a note
+            iterations = 10          # the run's length, unless --steps says otherwise
             [scenario]
             name = "switch"
             phases = [{ from_iteration = 0, targets = 2, power = 3.0 },
@@ -68,10 +81,6 @@ fn a_scenario_from_a_file_switches_phase_at_its_iteration() {
             .contains("iteration 3: scenario phase 1 (7 targets of power 10)"),
         "{}",
         out.stderr
-    );
-    assert!(
-        out.stderr
-            .contains("`iterations` is not a simulator setting")
     );
     let _ = std::fs::remove_dir_all(cfg.parent().unwrap());
 }

@@ -34,7 +34,7 @@ static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 const STEPS: u64 = 400;
 
 fn qos() -> QosProfile {
-    epuck_sim::node::dds::reader_qos()
+    epuck_sim::node::dds::reader_qos(false)
 }
 
 /// Subscribe to `<ns>/<name>` and count what arrives, in a task of its own.

@@ -25,7 +25,7 @@ struct Truncated {
 }
 
 fn qos() -> QosProfile {
-    epuck_sim::node::dds::reader_qos()
+    epuck_sim::node::dds::reader_qos(false)
 }
 
 #[test]

@@ -9,8 +9,7 @@ mod ros_env;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use clap::Parser;
-use epuck_sim::config::ProximityConfig;
+use epuck_sim::ProximityConfig;
 use ros_env::{collect, python, require_private_netns};
 use ros2_client::{Context, ContextOptions};
 
@@ -22,33 +21,22 @@ fn search_node() -> (
     tokio::sync::watch::Sender<bool>,
     std::thread::JoinHandle<epuck_search::node::dds::Summary>,
 ) {
-    let args = epuck_search::node::Args::try_parse_from([
-        "epuck_search_node",
-        "--robot-id",
-        "2",
-        "--parameter-source",
-        "fixed",
-        "--no-parameter-services",
-    ])
-    .unwrap();
-    let settings = epuck_search::node::Settings::resolve(
-        &args,
-        &epuck_search::node::SearchFileConfig::default(),
-        None,
+    let settings = epuck_search::node::Settings::for_robot(
+        &epuck_interfaces::config::ExperimentConfig::default(),
+        2,
+        epuck_search::node::Options {
+            source: epuck_search::node::core::ParameterSource::Fixed,
+            parameter_services: false,
+            ..Default::default()
+        },
+        DOMAIN,
     )
     .unwrap();
     let (tx, rx) = tokio::sync::watch::channel(false);
     let handle = std::thread::spawn(move || {
         let context = Context::with_options(ContextOptions::new().domain_id(DOMAIN)).unwrap();
-        let runtime = tokio::runtime::Builder::new_current_thread()
-            .enable_time()
-            .build()
-            .unwrap();
-        tokio::task::LocalSet::new()
-            .block_on(
-                &runtime,
-                epuck_search::node::dds::run(context, settings, rx),
-            )
+        epuck_interfaces::dds::block_on_local(epuck_search::node::dds::run(context, settings, rx))
+            .expect("runtime")
             .expect("search node")
     });
     (tx, handle)

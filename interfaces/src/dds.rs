@@ -1,5 +1,6 @@
 //! What every node's DDS shell shares (cargo feature `ros`): QoS profiles, topic and
-//! endpoint creation for our message types, and the error type.
+//! endpoint creation for our message types, the error type, rate-limited warnings, and the
+//! start and end of every node binary's `main` ([`resolve_main`], [`serve`]).
 
 use ros2_client::qos::{Durability, History, Liveliness, Reliability, WhenFull};
 use ros2_client::{MessageTypeName, Name, Node, Publisher, QosProfile, Subscription};
@@ -13,6 +14,10 @@ use crate::msg::RosMessageType;
 pub enum DdsError {
     #[error("DDS: {0}")]
     Dds(String),
+    /// The node's core refused to go on (a world that cannot step, an adapter that lost
+    /// its state): a bug or a setting the checks missed, never a peer's message.
+    #[error("{0}")]
+    Node(String),
 }
 
 /// Wraps a ros2-client error with what was being done.
@@ -149,13 +154,36 @@ pub fn on_interrupt(exe: &str, first: impl Fn() + Send + 'static) {
     }
 }
 
+/// CPU time (user + system, all threads) of this process so far, from `/proc/self/stat`
+/// (Linux; assumes the usual 100 ticks per second). `None` elsewhere.
+pub fn process_cpu_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = stat.get(stat.rfind(')')? + 2..)?;
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+/// Run `future` to completion on a single-threaded tokio runtime with a `LocalSet` (the
+/// nodes spawn their spinners on it), on the calling thread.
+pub fn block_on_local<F: std::future::Future>(future: F) -> Result<F::Output, DdsError> {
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_time()
+        .build()
+        .map_err(|e| DdsError::Node(format!("tokio runtime: {e}")))?;
+    Ok(tokio::task::LocalSet::new().block_on(&runtime, future))
+}
+
 /// The shared end of a node binary's `main`, once its settings are resolved: a DDS
 /// participant on `domain_id`, SIGINT/SIGTERM turning `stop` true (a second signal exits at
-/// once with 130), a single-threaded tokio runtime with a `LocalSet` running `run`, and the
-/// node's summary as one JSON line on stderr. `exe` names the binary in messages.
+/// once with 130), [`block_on_local`] running `run`, and the node's summary as one JSON line
+/// on stderr (`[exe] done: {...}`) and, with `summary_on_stdout`, alone on stdout. `exe`
+/// names the binary in messages.
 pub fn serve<S, Fut>(
     exe: &str,
     domain_id: u16,
+    summary_on_stdout: bool,
     run: impl FnOnce(ros2_client::Context, tokio::sync::watch::Receiver<bool>) -> Fut,
 ) -> std::process::ExitCode
 where
@@ -176,21 +204,15 @@ where
     on_interrupt(exe, move || {
         let _ = stop_tx.send(true);
     });
-    let runtime = match tokio::runtime::Builder::new_current_thread()
-        .enable_time()
-        .build()
-    {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("{exe}: runtime: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
-    let local = tokio::task::LocalSet::new();
-    match local.block_on(&runtime, run(context, stop)) {
+    match block_on_local(run(context, stop)).and_then(|r| r) {
         Ok(summary) => {
             match serde_json::to_string(&summary) {
-                Ok(line) => eprintln!("[{exe}] done: {line}"),
+                Ok(line) => {
+                    eprintln!("[{exe}] done: {line}");
+                    if summary_on_stdout {
+                        println!("{line}");
+                    }
+                }
                 Err(e) => eprintln!("[{exe}] done (summary: {e})"),
             }
             ExitCode::SUCCESS
@@ -202,18 +224,15 @@ where
     }
 }
 
-/// The shared start of a node binary's `main`: split off `--ros-args`, parse the flags,
-/// load the optional configuration file (`config` picks its path from the flags), resolve
-/// the settings with `ROS_DOMAIN_ID`. Errors are printed; `Err` carries the exit code (2).
-pub fn resolve_main<A, F, S>(
+/// The shared start of a node binary's `main`: split off `--ros-args`, parse the flags, and
+/// resolve the settings with them, the ROS arguments and `ROS_DOMAIN_ID`. Errors are
+/// printed; `Err` carries the exit code (2).
+pub fn resolve_main<A, S>(
     exe: &str,
-    config: impl FnOnce(&A) -> Option<std::path::PathBuf>,
-    load: impl FnOnce(&std::path::Path) -> Result<F, String>,
-    resolve: impl FnOnce(&A, &F, Option<&str>, &crate::ros_args::RosArgs) -> Result<S, String>,
+    resolve: impl FnOnce(&A, &crate::ros_args::RosArgs, Option<&str>) -> Result<S, String>,
 ) -> Result<S, std::process::ExitCode>
 where
     A: clap::Parser,
-    F: Default,
 {
     let fail = |e: String| {
         eprintln!("{exe}: {e}");
@@ -221,10 +240,6 @@ where
     };
     let (own, ros) = crate::ros_args::split(std::env::args_os()).map_err(fail)?;
     let args = A::parse_from(own);
-    let file = match config(&args) {
-        Some(path) => load(&path).map_err(fail)?,
-        None => F::default(),
-    };
     let domain = std::env::var("ROS_DOMAIN_ID").ok();
-    resolve(&args, &file, domain.as_deref(), &ros).map_err(fail)
+    resolve(&args, &ros, domain.as_deref()).map_err(fail)
 }

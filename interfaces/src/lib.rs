@@ -1,5 +1,7 @@
 //! `epuck_interfaces`: the interfaces between the packages.
 //!
+//! - [`config`]: the experiment's configuration, the one file every program reads
+//!   ([`config::ExperimentConfig`]), and [`paper`]: the paper's numbers, its defaults.
 //! - [`robot`]: the e-puck's control interface (observation in, velocity command out) and
 //!   its geometry. The simulator, the controller and the ROS 2 nodes all speak it, and none
 //!   of them depends on another.
@@ -14,10 +16,12 @@
 //! - [`seeds`]: how every random stream of a run is derived from its master seed, so the
 //!   in-process run and the ROS 2 nodes (each deriving its own streams) draw the same numbers.
 
+pub mod config;
 #[cfg(feature = "ros")]
 pub mod dds;
 pub mod msg;
 pub mod naming;
+pub mod paper;
 pub mod robot;
 #[cfg(feature = "ros")]
 pub mod ros_args;

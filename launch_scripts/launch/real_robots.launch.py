@@ -38,7 +38,9 @@ def robot_nodes(context):
     if origins and len(origins) != robots:
         raise RuntimeError("origins:= needs one x,y,heading per robot (%d), got %d"
                            % (robots, len(origins)))
-    experiment = ["--config", config] if config else []
+    # Every node reads the same experiment: the file and the same overrides.
+    experiment = (["--config", config] if config else []) + [
+        "--robots", str(robots), "--seed", seed]
     nodes = []
     for i in range(robots):
         ns = "/%s_%d" % (NAMESPACE_PREFIX, i)
@@ -51,13 +53,13 @@ def robot_nodes(context):
         nodes.append(
             Node(package="epuck_search", executable="epuck_search_node", name="epuck_search",
                  namespace=ns,
-                 arguments=["--robot-id", str(i), "--seed", seed] + experiment,
+                 arguments=["--robot-id", str(i)] + experiment,
                  parameters=[params]))
         nodes.append(
             Node(package="pso_adapter", executable="pso_adapter_node", name="pso_adapter",
                  namespace=ns,
-                 arguments=["--robot-id", str(i), "--robots", str(robots), "--seed", seed,
-                            "--fitness-from", "observation"] + experiment))
+                 arguments=["--robot-id", str(i), "--fitness-from", "observation"]
+                 + experiment))
     return nodes
 
 

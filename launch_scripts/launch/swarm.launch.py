@@ -4,8 +4,8 @@ The same nodes as `swarm launch --processes per-robot` (a process per node here)
 `/epuck_sim` (epuck_sim_node), and per robot i, in the namespace /epuck_<i>, the search
 node `epuck_search` (epuck_search_node) and the PSO adapter `pso_adapter`
 (pso_adapter_node). Every node reads the same experiment file (`config:=`, the format of
-`swarm config`; empty = the paper's defaults) and the same master seed, so the run is the
-one `swarm launch` and `swarm adapt` make with that file. The search nodes' initial ROS
+`swarm config`; empty = the paper's defaults) with the same overrides (robots, iterations,
+master seed), so the run is the one `swarm launch` and `swarm adapt` make with that file. The search nodes' initial ROS
 parameters come from config/search_params.yaml (the adapters replace them at the first
 evaluation). A test (launch_scripts/tests/launch_files.rs) checks that this file names the
 launcher's executables, node names, namespaces, flags and parameters.
@@ -34,11 +34,12 @@ def robot_nodes(context):
     seed = LaunchConfiguration("seed").perform(context)
     config = LaunchConfiguration("config").perform(context)
     params = LaunchConfiguration("search_params").perform(context)
-    experiment = ["--config", config] if config else []
+    # Every node reads the same experiment: the file and the same overrides.
+    experiment = (["--config", config] if config else []) + [
+        "--robots", str(robots), "--iterations", iterations, "--seed", seed]
     nodes = [
         Node(package="epuck_sim", executable="epuck_sim_node", name="epuck_sim",
-             arguments=["--robots", str(robots), "--master-seed", seed,
-                        "--iterations", iterations, "--wait-for-robots", str(robots),
+             arguments=["--wait-for-robots", str(robots),
                         "--wait-for-readers", "observation:2"] + experiment,
              output="screen"),
     ]
@@ -47,13 +48,13 @@ def robot_nodes(context):
         nodes.append(
             Node(package="epuck_search", executable="epuck_search_node", name="epuck_search",
                  namespace=ns,
-                 arguments=["--robot-id", str(i), "--seed", seed] + experiment,
+                 arguments=["--robot-id", str(i)] + experiment,
                  parameters=[params]))
         nodes.append(
             Node(package="pso_adapter", executable="pso_adapter_node", name="pso_adapter",
                  namespace=ns,
-                 arguments=["--robot-id", str(i), "--robots", str(robots), "--seed", seed,
-                            "--fitness-from", "observation"] + experiment))
+                 arguments=["--robot-id", str(i), "--fitness-from", "observation"]
+                 + experiment))
     return nodes
 
 

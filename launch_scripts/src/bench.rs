@@ -9,7 +9,7 @@ use anyhow::Result;
 use clap::Args;
 use rapier2d::prelude::*;
 
-use crate::experiment::{Adaptation, AdaptationConfig, EvaluationProfile};
+use crate::experiment::{Adaptation, EvaluationProfile, ExperimentConfig};
 
 #[derive(Debug, Args)]
 pub struct BenchArgs {
@@ -43,9 +43,9 @@ fn ms(d: Duration) -> f64 {
 
 pub fn run(args: &BenchArgs) -> Result<()> {
     anyhow::ensure!(args.evaluations >= 1, "--evaluations must be at least 1");
-    let mut config = AdaptationConfig {
+    let mut config = ExperimentConfig {
         seed: args.seed,
-        ..AdaptationConfig::default()
+        ..ExperimentConfig::default()
     };
     config.world.robots = args.robots;
     let steps = config.steps_per_evaluation();
@@ -103,7 +103,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
 /// Step rapier2d's full physics pipeline with one dynamic ball per robot inside four
 /// fixed walls, velocities set every step like a wandering e-puck, for `steps` steps.
 /// Returns wall milliseconds spent in `PhysicsPipeline::step` only.
-fn full_pipeline_baseline_ms(config: &AdaptationConfig, steps: u64, salt: u64) -> f64 {
+fn full_pipeline_baseline_ms(config: &ExperimentConfig, steps: u64, salt: u64) -> f64 {
     let w = config.world.arena.width_m as f32;
     let h = config.world.arena.height_m as f32;
     let r = config.world.geometry.body_radius_m as f32;

@@ -1,11 +1,20 @@
-//! # launch_scripts — drivers around the pure cores
+//! # launch_scripts — the composition root: drivers around the pure cores
 //!
-//! The in-process experiment driver ([`experiment`]), the ROS 2 launcher ([`launch`]) and
-//! the `swarm` command line.
+//! The only crate that knows the simulator, the controller and the PSO together:
+//!
+//! - [`experiment`]: the in-process experiment (the adaptation loop, the files a run
+//!   writes, its progress);
+//! - [`launch`]: `swarm launch`, the same experiment as a ROS 2 system over DDS;
+//! - [`reproduction`]: the paper's grid of runs, stored, resumable and shardable;
+//! - [`analysis`]: tables, statistics (ANOVA, t-tests), figures and `REPORT.md` from a
+//!   grid's runs;
+//! - [`bench`]: the evaluation benchmark (`swarm bench`);
+//! - [`cli`]: the `swarm` command line.
 
+pub mod analysis;
 pub mod bench;
 pub mod cli;
 pub mod experiment;
 pub mod launch;
-pub mod reproduce;
+pub mod reproduction;
 pub use epuck_interfaces::seeds;

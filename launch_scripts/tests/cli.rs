@@ -127,7 +127,7 @@ fn bad_input_is_a_clear_error_not_a_panic() {
         ),
         (
             vec!["adapt", "--config", "/no/such/file.toml", "--out", out],
-            "reading",
+            "/no/such/file.toml: cannot read",
         ),
     ] {
         let o = swarm(&args);
@@ -147,8 +147,8 @@ fn config_prints_a_valid_default_toml() {
     let o = swarm(&["config"]);
     assert!(o.status.success());
     let text = String::from_utf8(o.stdout).unwrap();
-    let c = launch_scripts::experiment::AdaptationConfig::from_toml(&text).unwrap();
-    assert_eq!(c, launch_scripts::experiment::AdaptationConfig::default());
+    let c = launch_scripts::experiment::ExperimentConfig::from_toml(&text).unwrap();
+    assert_eq!(c, launch_scripts::experiment::ExperimentConfig::default());
 }
 
 #[test]

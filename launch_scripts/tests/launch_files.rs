@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 use clap::CommandFactory;
 use epuck_interfaces::ros_args::params_from_yaml;
-use launch_scripts::experiment::AdaptationConfig;
+use launch_scripts::experiment::ExperimentConfig;
 use launch_scripts::launch::plan::{self, NAMESPACE_PREFIX};
 
 fn read(rel: &str) -> String {
@@ -60,7 +60,7 @@ fn long_flags(cmd: clap::Command) -> BTreeSet<String> {
 #[test]
 fn the_launch_file_starts_the_launchers_nodes_with_flags_the_binaries_have() {
     let text = read("launch/swarm.launch.py");
-    let config = AdaptationConfig::default();
+    let config = ExperimentConfig::default();
     let planned: BTreeSet<(String, String, String)> = plan::plan(&config)
         .iter()
         .map(|n| (n.package.into(), n.executable.into(), n.name.into()))
@@ -93,11 +93,29 @@ fn the_launch_file_starts_the_launchers_nodes_with_flags_the_binaries_have() {
     );
 
     // Every flag the file passes exists on that executable.
-    check_flags(&nodes);
+    check_flags(&nodes, &experiment_flags(&text));
 }
 
-/// Every flag a launch file passes exists on that executable.
-fn check_flags(nodes: &[LaunchedNode]) {
+/// The `--flags` of the `experiment = ...` list that every node of a launch file gets.
+fn experiment_flags(text: &str) -> BTreeSet<String> {
+    let start = text
+        .find("experiment = (")
+        .expect("the launch file builds one `experiment` list of flags for every node");
+    let chunk = &text[start..start + text[start..].find("]\n").expect("end of the list")];
+    chunk
+        .split('"')
+        .filter(|s| s.starts_with("--"))
+        .map(str::to_string)
+        .collect()
+}
+
+/// Every flag a launch file passes exists on that executable, and so does every flag of
+/// its `experiment` list (`shared`), which every node gets.
+fn check_flags(nodes: &[LaunchedNode], shared: &BTreeSet<String>) {
+    assert!(
+        shared.contains("--config") && shared.contains("--seed"),
+        "{shared:?}"
+    );
     let flags: BTreeMap<&str, BTreeSet<String>> = [
         (
             "epuck_sim_node",
@@ -122,7 +140,7 @@ fn check_flags(nodes: &[LaunchedNode]) {
         let known = flags
             .get(exe.as_str())
             .unwrap_or_else(|| panic!("unknown executable {exe}"));
-        for f in used {
+        for f in used.iter().chain(shared) {
             assert!(known.contains(f), "{exe} has no {f} (has {known:?})");
         }
     }
@@ -132,7 +150,7 @@ fn check_flags(nodes: &[LaunchedNode]) {
 fn the_real_robot_launch_file_swaps_the_simulator_for_relays_and_keeps_the_robot_nodes() {
     let sim = read("launch/swarm.launch.py");
     let real = read("launch/real_robots.launch.py");
-    let config = AdaptationConfig::default();
+    let config = ExperimentConfig::default();
     let planned: BTreeSet<(String, String, String)> = plan::plan(&config)
         .iter()
         .filter(|n| n.package != "epuck_sim")
@@ -146,7 +164,7 @@ fn the_real_robot_launch_file_swaps_the_simulator_for_relays_and_keeps_the_robot
     let nodes = launch_nodes(&real);
     let launched: BTreeSet<_> = nodes.iter().map(|(k, _)| k.clone()).collect();
     assert_eq!(launched, planned, "real-robot launch file vs plan");
-    check_flags(&nodes);
+    check_flags(&nodes, &experiment_flags(&real));
     assert!(real.contains(&format!("NAMESPACE_PREFIX = \"{NAMESPACE_PREFIX}\"")));
     assert!(real.contains("ns = \"/%s_%d\" % (NAMESPACE_PREFIX, i)"));
     // The search and adapter nodes are started exactly as with the simulator.
@@ -168,7 +186,7 @@ fn the_real_robot_launch_file_swaps_the_simulator_for_relays_and_keeps_the_robot
 #[test]
 fn the_parameter_file_gives_the_search_nodes_the_planned_parameters() {
     let yaml = read("config/search_params.yaml");
-    let config = AdaptationConfig::default();
+    let config = ExperimentConfig::default();
     for node in plan::plan(&config)
         .iter()
         .filter(|n| n.executable == "epuck_search_node")

@@ -9,7 +9,8 @@ use thiserror::Error;
 /// returns one of these and leaves its state untouched.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 pub enum PsoError {
-    /// A [`crate::PsoParams`] field is out of its admissible range.
+    /// A setting of the adapter (evaluation length, intensity limit, timeout) or a
+    /// particle's shape is out of its admissible range.
     #[error("invalid PSO parameter `{name}`: {reason}")]
     InvalidParameter {
         /// Name of the offending field.
@@ -55,9 +56,8 @@ pub enum PsoError {
         /// Swarm size.
         size: usize,
     },
-    /// A neighbourhood specification string could not be parsed.
-    #[error(
-        "invalid neighbourhood `{0}`: expected `lbest`, `ibest`, `gbest` or `ring:K` (K = neighbours per side)"
-    )]
-    InvalidNeighbourhood(String),
+    /// The PSO's part of the configuration ([`crate::PsoParams`], a neighbourhood name)
+    /// was rejected.
+    #[error(transparent)]
+    Config(#[from] epuck_interfaces::config::ConfigError),
 }

@@ -47,18 +47,16 @@
 
 mod error;
 mod fitness;
-mod neighbourhood;
 #[cfg(feature = "ros")]
 pub mod node;
-mod params;
 mod particle;
 mod robot;
 mod swarm;
 
+/// The PSO's constants and neighbourhoods are part of the experiment's configuration.
+pub use epuck_interfaces::config::{Neighbourhood, PsoParams};
 pub use error::PsoError;
 pub use fitness::FitnessMeter;
-pub use neighbourhood::Neighbourhood;
-pub use params::PsoParams;
 pub use particle::{Particle, ParticleState, neighbourhood_best};
 pub use robot::{
     AdapterAction, AdapterConfig, EVALUATIONS_PER_ITERATION, EvaluationKind, ParticleMessage,

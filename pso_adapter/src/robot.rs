@@ -34,8 +34,8 @@ pub struct AdapterConfig {
 impl Default for AdapterConfig {
     fn default() -> Self {
         Self {
-            evaluation_s: 120.0,
-            max_intensity: 255.0,
+            evaluation_s: epuck_interfaces::paper::EVALUATION_S,
+            max_intensity: epuck_interfaces::paper::MAX_INTENSITY,
             neighbour_timeout_s: 5.0,
         }
     }
@@ -61,7 +61,7 @@ impl AdapterConfig {
 
 /// Evaluations per PSO iteration in the noise-resistant PSO (§4.1): the personal best's
 /// re-evaluation, then the new position's.
-pub const EVALUATIONS_PER_ITERATION: u32 = 2;
+pub const EVALUATIONS_PER_ITERATION: u32 = epuck_interfaces::paper::EVALUATIONS_PER_ITERATION;
 
 /// Which of the iteration's two evaluations is running.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -47,7 +47,7 @@ fn new_particle_respects_initial_ranges() {
     };
     assert!(matches!(
         Particle::new(&bad, &mut r),
-        Err(PsoError::InvalidParameter { .. })
+        Err(PsoError::Config(_))
     ));
 }
 

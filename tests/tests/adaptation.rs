@@ -1,9 +1,9 @@
 //! Whole-system checks of the in-process adaptation (world + controller + PSO).
 
-use launch_scripts::experiment::{Adaptation, AdaptationConfig, IterationOutcome};
+use launch_scripts::experiment::{Adaptation, ExperimentConfig, IterationOutcome};
 use pso_adapter::Neighbourhood;
 
-fn run(config: AdaptationConfig) -> Vec<IterationOutcome> {
+fn run(config: ExperimentConfig) -> Vec<IterationOutcome> {
     let mut a = Adaptation::new(config).unwrap();
     let mut out = Vec::new();
     while !a.is_done() {
@@ -24,11 +24,11 @@ fn mean(v: impl Iterator<Item = f64>) -> f64 {
 /// controller that ignores the gradient, or a broken emission model fails this.
 #[test]
 fn adaptation_raises_individual_fitness() {
-    let config = AdaptationConfig {
+    let config = ExperimentConfig {
         iterations: 40,
         neighbourhood: Neighbourhood::GBEST,
         seed: 3,
-        ..AdaptationConfig::default()
+        ..ExperimentConfig::default()
     };
     let out = run(config);
     let fit = |o: &IterationOutcome| o.new_position.individual_mean_sem().0;
@@ -50,11 +50,11 @@ fn adaptation_raises_individual_fitness() {
 #[test]
 fn runs_are_deterministic_per_seed() {
     let config = |seed| {
-        let mut c = AdaptationConfig {
+        let mut c = ExperimentConfig {
             iterations: 3,
             evaluation_s: 20.0,
             seed,
-            ..AdaptationConfig::default()
+            ..ExperimentConfig::default()
         };
         c.world.robots = 20;
         c
@@ -68,11 +68,11 @@ fn runs_are_deterministic_per_seed() {
 /// iteration 50; here moved to iteration 2 so the switch happens in a short run.
 #[test]
 fn scenario_phases_switch_targets() {
-    let mut config = AdaptationConfig {
+    let mut config = ExperimentConfig {
         iterations: 4,
         evaluation_s: 30.0,
         scenario: epuck_sim::Scenario::paper_non_static(),
-        ..AdaptationConfig::default()
+        ..ExperimentConfig::default()
     };
     config.scenario.phases[1].from_iteration = 2;
     let mut a = Adaptation::new(config).unwrap();

@@ -4,10 +4,10 @@
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use launch_scripts::reproduce::aggregate::{Evaluations, aggregate};
-use launch_scripts::reproduce::grid::{GridSpec, Progress, Shard, run_grid};
-use launch_scripts::reproduce::load_all;
-use launch_scripts::reproduce::output::{output_files, write_outputs};
+use launch_scripts::analysis::aggregate::{Evaluations, aggregate};
+use launch_scripts::analysis::files::{output_files, write_outputs};
+use launch_scripts::reproduction::grid::{GridSpec, Shard};
+use launch_scripts::reproduction::runs::{Progress, load_all, run_grid};
 
 /// A grid small enough for CI: both scenarios × three neighbourhoods × 3 runs of 6 robots,
 /// 4 iterations of 6-s evaluations, the scenario switch moved to iteration 2.

@@ -77,8 +77,8 @@ fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsErr
     let reflecting = Arc::new(AtomicBool::new(false));
     let mut options = NodeOptions::new()
         .enable_rosout(false)
-        .start_parameter_services(settings.parameter_services);
-    for (name, value) in PARAM_NAMES.iter().zip(settings.initial.to_array()) {
+        .start_parameter_services(settings.options.parameter_services);
+    for (name, value) in PARAM_NAMES.iter().zip(settings.options.initial.to_array()) {
         options = options.declare_parameter(name, ParameterValue::Double(value));
     }
     let tx = std::sync::Mutex::new(tx);
@@ -110,9 +110,9 @@ fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsErr
             &mut node,
             ns,
             "observation",
-            &shared::input_reader(settings.best_effort_inputs, 10),
+            &shared::input_reader(settings.options.best_effort_inputs, 10),
         )?,
-        assignments: match settings.source {
+        assignments: match settings.options.source {
             ParameterSource::Adapter => Some(shared::subscription(
                 &mut node,
                 ns,
@@ -139,7 +139,7 @@ pub async fn run(
     // The spinner serves the parameter services (and follows /clock, which this node does
     // not use: observations carry their own stamps). Without the services it is not run:
     // its readers would cost every participant's event loop on every /clock sample.
-    if settings.parameter_services {
+    if settings.options.parameter_services {
         let spinner = e.node.spinner().map_err(dds("spinner"))?;
         let spinner_who = who.clone();
         tokio::task::spawn_local(async move {
@@ -155,8 +155,8 @@ pub async fn run(
     ));
     let mut core = SearchCore::new(
         settings.controller.clone(),
-        settings.initial,
-        settings.source,
+        settings.options.initial,
+        settings.options.source,
         rng,
     )
     .map_err(|err| DdsError::Dds(format!("controller: {err}")))?;
@@ -178,7 +178,7 @@ pub async fn run(
     };
     // The parameters in force as ROS parameters, so `ros2 param get` shows them.
     let reflect = |params: &SearchParams| {
-        if !settings.parameter_services {
+        if !settings.options.parameter_services {
             return;
         }
         e.reflecting.store(true, Ordering::Relaxed);
@@ -193,7 +193,7 @@ pub async fn run(
         return Ok(summary);
     }
     loop {
-        let hold_deadline = held_since.map(|t| t + settings.parameter_wait);
+        let hold_deadline = held_since.map(|t| t + settings.options.parameter_wait);
         tokio::select! {
             changed = stop.changed() => {
                 if changed.is_err() || *stop.borrow() {
@@ -262,7 +262,7 @@ pub async fn run(
                 if let Some(cmd) = core.release_held() {
                     late.warn(&who, || format!(
                         "no new search parameters within {:.1} s; answering with the old ones",
-                        settings.parameter_wait.as_secs_f64()
+                        settings.options.parameter_wait.as_secs_f64()
                     ));
                     publish(cmd, &mut write);
                 }

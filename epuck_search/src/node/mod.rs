@@ -31,20 +31,19 @@ pub mod settings;
 
 use std::process::ExitCode;
 
-pub use settings::{Args, NODE_NAME, SearchFileConfig, Settings};
+pub use settings::{Args, NODE_NAME, Options, Settings};
 
 /// The binary's entry point.
 pub fn main() -> ExitCode {
-    let settings = match epuck_interfaces::dds::resolve_main(
+    let settings =
+        match epuck_interfaces::dds::resolve_main("epuck_search_node", Settings::from_args) {
+            Ok(s) => s,
+            Err(code) => return code,
+        };
+    epuck_interfaces::dds::serve(
         "epuck_search_node",
-        |a: &Args| a.config.clone(),
-        SearchFileConfig::load,
-        |a, f, domain, ros| Settings::resolve(a, f, domain)?.with_ros_args(ros),
-    ) {
-        Ok(s) => s,
-        Err(code) => return code,
-    };
-    epuck_interfaces::dds::serve("epuck_search_node", settings.domain_id, |context, stop| {
-        dds::run(context, settings, stop)
-    })
+        settings.domain_id,
+        false,
+        |context, stop| dds::run(context, settings, stop),
+    )
 }

@@ -1,21 +1,57 @@
-//! What a search node runs: flags, the optional configuration file, and the checked
-//! [`Settings`] (which the launcher also builds directly).
+//! What a search node runs: its flags, the experiment's part it derives (the controller
+//! and the master seed), how it gets its parameters ([`Options`]), and the checked
+//! [`Settings`], which `swarm launch` builds as a value from the same configuration.
 
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use clap::Parser;
+use epuck_interfaces::config::ExperimentConfig;
+use epuck_interfaces::config::args::ExperimentArgs;
 use epuck_interfaces::naming;
-use epuck_interfaces::robot::EpuckGeometry;
-use epuck_interfaces::ros_args::RobotArgs;
-use serde::Deserialize;
+use epuck_interfaces::ros_args::{RobotArgs, RosArgs};
+use serde::Serialize;
 
 use super::core::ParameterSource;
-use crate::{ControllerConfig, SearchParams};
+use crate::{ControllerConfig, PARAM_NAMES, SearchParams};
 
 /// Name of every search node (in its robot's namespace: `/epuck_7/epuck_search`).
 pub const NODE_NAME: &str = "epuck_search";
+
+/// Wall seconds an answer waits for the adapter's next assignment by default: long enough
+/// for a particle exchange on a loaded machine, short enough that a vanished adapter costs
+/// little.
+pub const DEFAULT_PARAMETER_WAIT_S: f64 = 1.0;
+
+/// How the node gets its parameters and serves them: everything that is not the
+/// experiment. Built from the flags by the binary, as a value by `swarm launch`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Options {
+    /// Robots live under `{namespace_prefix}_{i}`, starting with `/`.
+    pub namespace_prefix: String,
+    pub source: ParameterSource,
+    /// The parameters before the first assignment (with [`ParameterSource::Fixed`], until
+    /// changed).
+    pub initial: SearchParams,
+    /// How long an answer waits for the adapter's next assignment.
+    pub parameter_wait: Duration,
+    /// Offer the ROS parameter services (13 DDS endpoints more per node).
+    pub parameter_services: bool,
+    /// Read `observation` best effort (for a simulator in the same participant).
+    pub best_effort_inputs: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            namespace_prefix: format!("/{}", naming::DEFAULT_PREFIX),
+            source: ParameterSource::Adapter,
+            initial: SearchParams::default(),
+            parameter_wait: Duration::from_secs_f64(DEFAULT_PARAMETER_WAIT_S),
+            parameter_services: true,
+            best_effort_inputs: false,
+        }
+    }
+}
 
 /// Command line of `epuck_search_node`.
 #[derive(Debug, Clone, Parser)]
@@ -24,26 +60,21 @@ pub const NODE_NAME: &str = "epuck_search";
     about = "One e-puck's chemotaxis search controller (paper §3) as a ROS 2 node: reads \
              <ns>/observation, writes <ns>/cmd_vel, takes its four parameters from \
              <ns>/search_parameters (its PSO adapter) or from ROS parameters.",
-    after_help = "ROS parameters (double): step_size_m, rl_range_m, cw_limit_rad, \
-                  ccw_limit_rad; `ros2 param set` or an rclpy parameter client changes them \
-                  at once (until the adapter's next assignment). ROS_DOMAIN_ID is read from \
-                  the environment (default 0)."
+    after_help = "The controller's settings and the master seed come from --config and the \
+                  flags that override it, as for `swarm launch`. ROS parameters (double): \
+                  step_size_m, rl_range_m, cw_limit_rad, ccw_limit_rad; `ros2 param set` or \
+                  an rclpy parameter client changes them at once (until the adapter's next \
+                  assignment). ROS_DOMAIN_ID is read from the environment (default 0)."
 )]
 pub struct Args {
     #[command(flatten)]
     pub robot: RobotArgs,
-    /// Master seed of the run; the controller's random stream is derived from it and the
-    /// robot id as in the in-process run.
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// TOML file in the experiment's format (`swarm config`); only `seed`, `[controller]`,
-    /// `world.geometry` and `world.control_step_s` are read.
-    #[arg(long, value_name = "FILE")]
-    pub config: Option<PathBuf>,
-    #[arg(long, value_enum, default_value_t = ParameterSource::Adapter)]
+    #[command(flatten)]
+    pub experiment: ExperimentArgs,
+    #[arg(long, value_enum, default_value_t = Options::default().source)]
     pub parameter_source: ParameterSource,
     /// Parameters before the first assignment (and, with `--parameter-source fixed`,
-    /// until changed): STEP_SIZE in metres.
+    /// until changed): STEP_SIZE in metres [default: the centre of the PSO's ranges].
     #[arg(long)]
     pub step_size_m: Option<f64>,
     /// RL_RANGE in metres.
@@ -68,147 +99,113 @@ pub struct Args {
     pub best_effort_inputs: bool,
 }
 
-/// Wall seconds an answer waits for the adapter's next assignment by default (the launcher
-/// uses it too): long enough for a particle exchange on a loaded machine, short enough that
-/// a vanished adapter costs little.
-pub const DEFAULT_PARAMETER_WAIT_S: f64 = 1.0;
-
-/// The part of the experiment's configuration file a search node reads.
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(default)]
-pub struct SearchFileConfig {
-    pub seed: Option<u64>,
-    pub controller: Option<ControllerConfig>,
-    pub world: WorldPart,
-    #[serde(flatten)]
-    pub ignored: BTreeMap<String, toml::Value>,
-}
-
-/// The world settings the controller's defaults are derived from.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(default)]
-pub struct WorldPart {
-    pub geometry: EpuckGeometry,
-    pub control_step_s: f64,
-    #[serde(flatten)]
-    pub ignored: BTreeMap<String, toml::Value>,
-}
-
-impl Default for WorldPart {
-    fn default() -> Self {
-        Self {
-            geometry: EpuckGeometry::default(),
-            control_step_s: ControllerConfig::default().control_step_s,
-            ignored: BTreeMap::new(),
-        }
-    }
-}
-
-impl SearchFileConfig {
-    pub fn load(path: &Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
-    }
-
-    /// The controller settings: explicit, or derived from the robot as the experiment does.
-    pub fn controller_config(&self) -> ControllerConfig {
-        self.controller.clone().unwrap_or_else(|| {
-            let mut c = ControllerConfig::from_geometry(&self.world.geometry);
-            c.control_step_s = self.world.control_step_s;
-            c
-        })
-    }
-}
-
-/// Everything one search node needs, checked.
-#[derive(Debug, Clone)]
-pub struct Settings {
-    pub robot_id: usize,
-    /// e.g. `/epuck_7`.
-    pub namespace: String,
-    pub controller: ControllerConfig,
-    pub initial: SearchParams,
-    pub source: ParameterSource,
-    /// Master seed (the controller's stream is `seeds::derive(seed, Controller, robot_id)`).
-    pub seed: u64,
-    pub parameter_wait: Duration,
-    pub parameter_services: bool,
-    /// `observation` is read best effort (`--best-effort-inputs`).
-    pub best_effort_inputs: bool,
-    pub domain_id: u16,
-}
-
-impl Settings {
-    pub fn resolve(
-        args: &Args,
-        file: &SearchFileConfig,
-        ros_domain_id: Option<&str>,
-    ) -> Result<Self, String> {
-        let controller = file.controller_config();
-        controller.validate().map_err(|e| e.to_string())?;
+impl Args {
+    /// The flags' [`Options`], checked.
+    pub fn options(&self) -> Result<Options, String> {
         let d = SearchParams::default();
-        let initial = SearchParams {
-            step_size_m: args.step_size_m.unwrap_or(d.step_size_m),
-            rl_range_m: args.rl_range_m.unwrap_or(d.rl_range_m),
-            cw_limit_rad: args.cw_limit_rad.unwrap_or(d.cw_limit_rad),
-            ccw_limit_rad: args.ccw_limit_rad.unwrap_or(d.ccw_limit_rad),
-        };
-        initial.validate().map_err(|e| e.to_string())?;
-        let parameter_wait = Duration::try_from_secs_f64(args.parameter_wait_s)
+        let parameter_wait = Duration::try_from_secs_f64(self.parameter_wait_s)
             .ok()
             .filter(|d| *d <= Duration::from_secs(3600))
             .ok_or_else(|| {
                 format!(
                     "--parameter-wait-s must be from 0 to 3600 s, got {}",
-                    args.parameter_wait_s
+                    self.parameter_wait_s
                 )
             })?;
-        Ok(Self {
-            robot_id: args.robot.robot_id,
-            namespace: args.robot.namespace()?,
-            controller,
-            initial,
-            source: args.parameter_source,
-            seed: args.seed.or(file.seed).unwrap_or(1),
+        Ok(Options {
+            namespace_prefix: naming::normalise_prefix(&self.robot.namespace_prefix)?,
+            source: self.parameter_source,
+            initial: SearchParams {
+                step_size_m: self.step_size_m.unwrap_or(d.step_size_m),
+                rl_range_m: self.rl_range_m.unwrap_or(d.rl_range_m),
+                cw_limit_rad: self.cw_limit_rad.unwrap_or(d.cw_limit_rad),
+                ccw_limit_rad: self.ccw_limit_rad.unwrap_or(d.ccw_limit_rad),
+            },
             parameter_wait,
-            parameter_services: !args.no_parameter_services,
-            best_effort_inputs: args.best_effort_inputs,
-            domain_id: naming::domain_id_from(ros_domain_id)?,
+            parameter_services: !self.no_parameter_services,
+            best_effort_inputs: self.best_effort_inputs,
         })
     }
 }
 
+/// Everything one search node needs, checked.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Settings {
+    pub robot_id: usize,
+    /// e.g. `/epuck_7`.
+    pub namespace: String,
+    /// The experiment's controller ([`ExperimentConfig::controller_config`]).
+    pub controller: ControllerConfig,
+    /// The experiment's master seed (the controller's stream is `seeds::derive(seed,
+    /// Controller, robot_id)`, as in the in-process run).
+    pub seed: u64,
+    pub options: Options,
+    pub domain_id: u16,
+}
+
 impl Settings {
-    /// Apply what `ros2 launch` / `ros2 run` passed: the namespace (`__ns`) and the four
-    /// search parameters from parameter files and `-p` (`use_sim_time` is accepted and has
-    /// no effect: observations carry their own stamps). Other parameter names are errors.
-    pub fn with_ros_args(
-        mut self,
-        ros: &epuck_interfaces::ros_args::RosArgs,
+    /// Robot `robot_id`'s search node in `experiment` (validated).
+    pub fn for_robot(
+        experiment: &ExperimentConfig,
+        robot_id: usize,
+        options: Options,
+        domain_id: u16,
     ) -> Result<Self, String> {
+        experiment.validate().map_err(|e| e.to_string())?;
+        if robot_id >= experiment.world.robots {
+            return Err(format!(
+                "robot id {robot_id} is not in a swarm of {} (world.robots)",
+                experiment.world.robots
+            ));
+        }
+        let controller = experiment.controller_config();
+        options.initial.validate().map_err(|e| e.to_string())?;
+        Ok(Self {
+            robot_id,
+            namespace: naming::robot_namespace(&options.namespace_prefix, robot_id),
+            controller,
+            seed: experiment.seed,
+            options,
+            domain_id,
+        })
+    }
+
+    /// The binary's settings: the flags, the experiment they name, `ROS_DOMAIN_ID`, then
+    /// what `ros2 launch` / `ros2 run` passed: the namespace (`__ns`) and the four search
+    /// parameters from parameter files and `-p` (`use_sim_time` is accepted and has no
+    /// effect: observations carry their own stamps). Other parameter names are errors.
+    pub fn from_args(
+        args: &Args,
+        ros: &RosArgs,
+        ros_domain_id: Option<&str>,
+    ) -> Result<Self, String> {
+        let experiment = args.experiment.load().map_err(|e| e.to_string())?;
+        let mut s = Self::for_robot(
+            &experiment,
+            args.robot.robot_id,
+            args.options()?,
+            naming::domain_id_from(ros_domain_id)?,
+        )?;
         ros.check_node_name(NODE_NAME)?;
-        self.namespace = ros.namespace_or(&self.namespace);
-        let mut p = self.initial.to_array();
-        for (name, value) in ros.parameters(&self.namespace, NODE_NAME)? {
+        s.namespace = ros.namespace_or(&s.namespace);
+        let mut p = s.options.initial.to_array();
+        for (name, value) in ros.parameters(&s.namespace, NODE_NAME)? {
             if name == "use_sim_time" {
                 continue;
             }
-            let k = crate::PARAM_NAMES
-                .iter()
-                .position(|n| *n == name)
-                .ok_or_else(|| {
-                    format!(
-                        "unknown ROS parameter {name:?} (this node has {})",
-                        crate::PARAM_NAMES.join(", ")
-                    )
-                })?;
+            let k = PARAM_NAMES.iter().position(|n| *n == name).ok_or_else(|| {
+                format!(
+                    "unknown ROS parameter {name:?} (this node has {})",
+                    PARAM_NAMES.join(", ")
+                )
+            })?;
             p[k] = value
                 .as_f64()
                 .ok_or_else(|| format!("ROS parameter {name} must be a number, got {value:?}"))?;
         }
-        self.initial = SearchParams::from_array(p);
-        self.initial.validate().map_err(|e| e.to_string())?;
-        Ok(self)
+        s.options.initial = SearchParams::from_array(p);
+        s.options.initial.validate().map_err(|e| e.to_string())?;
+        Ok(s)
     }
 }
 
@@ -216,45 +213,57 @@ impl Settings {
 mod tests {
     use super::*;
 
-    fn args(extra: &[&str]) -> Result<Settings, String> {
+    fn settings(extra: &[&str], ros: &[&str]) -> Result<Settings, String> {
         let mut argv = vec!["epuck_search_node", "--robot-id", "3"];
         argv.extend_from_slice(extra);
         let a = Args::try_parse_from(argv).map_err(|e| e.to_string())?;
-        Settings::resolve(&a, &SearchFileConfig::default(), None)
+        let (_, ros) = epuck_interfaces::ros_args::split(
+            std::iter::once("x")
+                .chain(ros.iter().copied())
+                .map(std::ffi::OsString::from),
+        )?;
+        Settings::from_args(&a, &ros, None)
     }
 
     #[test]
     fn defaults_and_bad_values() {
-        let s = args(&[]).unwrap();
+        let s = settings(&[], &[]).unwrap();
         assert_eq!(s.namespace, "/epuck_3");
-        assert_eq!(s.source, ParameterSource::Adapter);
-        assert_eq!(s.initial, SearchParams::default());
+        assert_eq!(s.options, Options::default());
         assert_eq!(s.controller, ControllerConfig::default());
+        assert_eq!(s.seed, ExperimentConfig::default().seed);
+        assert_eq!(
+            s,
+            Settings::for_robot(&ExperimentConfig::default(), 3, Options::default(), 0).unwrap()
+        );
         assert!(
-            args(&["--step-size-m", "0"])
+            settings(&["--step-size-m", "0"], &[])
                 .unwrap_err()
                 .contains("step_size_m")
         );
         assert!(
-            args(&["--rl-range-m", "nan"])
+            settings(&["--rl-range-m", "nan"], &[])
                 .unwrap_err()
                 .contains("rl_range_m")
         );
-        assert!(args(&["--parameter-wait-s", "-1"]).is_err());
+        assert!(settings(&["--parameter-wait-s", "-1"], &[]).is_err());
         assert!(
-            args(&["--namespace-prefix", "9x"])
+            settings(&["--namespace-prefix", "9x"], &[])
                 .unwrap_err()
                 .contains("namespace")
+        );
+        assert!(
+            settings(&["--robots", "3"], &[])
+                .unwrap_err()
+                .contains("robot id 3")
         );
     }
 
     #[test]
     fn ros_arguments_set_namespace_and_parameters() {
-        let (own, ros) = epuck_interfaces::ros_args::split(
-            [
-                "n",
-                "--robot-id",
-                "3",
+        let s = settings(
+            &[],
+            &[
                 "--ros-args",
                 "-r",
                 "__ns:=/lab_3",
@@ -262,38 +271,38 @@ mod tests {
                 "step_size_m:=0.2",
                 "-p",
                 "use_sim_time:=true",
-            ]
-            .map(std::ffi::OsString::from),
+            ],
         )
         .unwrap();
-        let a = Args::try_parse_from(own).unwrap();
-        let s = Settings::resolve(&a, &SearchFileConfig::default(), None)
-            .unwrap()
-            .with_ros_args(&ros)
-            .unwrap();
         assert_eq!(s.namespace, "/lab_3");
-        assert_eq!(s.initial.step_size_m, 0.2);
-        let (_, bad) = epuck_interfaces::ros_args::split(
-            ["n", "--ros-args", "-p", "gain:=2"].map(std::ffi::OsString::from),
-        )
-        .unwrap();
-        let s = Settings::resolve(&a, &SearchFileConfig::default(), None).unwrap();
-        assert!(s.clone().with_ros_args(&bad).unwrap_err().contains("gain"));
-        let (_, nan) = epuck_interfaces::ros_args::split(
-            ["n", "--ros-args", "-p", "rl_range_m:=-1.0"].map(std::ffi::OsString::from),
-        )
-        .unwrap();
-        assert!(s.with_ros_args(&nan).is_err());
+        assert_eq!(s.options.initial.step_size_m, 0.2);
+        assert!(
+            settings(&[], &["--ros-args", "-p", "gain:=2"])
+                .unwrap_err()
+                .contains("gain")
+        );
+        assert!(settings(&[], &["--ros-args", "-p", "rl_range_m:=-1.0"]).is_err());
     }
 
     #[test]
     fn the_experiment_file_gives_seed_and_controller() {
-        let f: SearchFileConfig = toml::from_str(
+        let dir = std::env::temp_dir().join(format!("search_settings_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("e.toml");
+        std::fs::write(
+            &f,
             "seed = 9\niterations = 3\n[world]\ncontrol_step_s = 0.032\nrobots = 5\n",
         )
         .unwrap();
-        assert_eq!(f.controller_config().control_step_s, 0.032);
-        let a = Args::try_parse_from(["x", "--robot-id", "0"]).unwrap();
-        assert_eq!(Settings::resolve(&a, &f, None).unwrap().seed, 9);
+        let s = settings(&["--config", f.to_str().unwrap()], &[]).unwrap();
+        assert_eq!(s.controller.control_step_s, 0.032);
+        assert_eq!(s.seed, 9);
+        std::fs::write(&f, "[controller]\nspeed = 1.0\n").unwrap();
+        assert!(
+            settings(&["--config", f.to_str().unwrap()], &[])
+                .unwrap_err()
+                .contains("speed")
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -1,9 +1,10 @@
 //! The simulator as a ROS 2 node (cargo feature `ros`, binary `epuck_sim_node`).
 //!
-//! The node owns the [`World`](crate::World) and the clock. It is a thin shell: world state
-//! → messages in [`convert`] (pure functions), the stepping protocol's bookkeeping in
-//! [`lockstep`] and [`session`] (pure), flags and files in [`config`], and the DDS loop in
-//! [`dds`] (ros2-client 0.12 over rustdds, one participant, one node `/epuck_sim`).
+//! The node owns the [`World`](crate::World) and the clock. It has the shape of every node
+//! of the project: flags, the experiment's part and the checked settings in [`settings`],
+//! everything that needs no DDS in [`core`] (world state → messages, the stepping
+//! protocol's bookkeeping, the experiment clock, who reads what), and the DDS loop in
+//! [`dds`] (ros2-client 0.12 over rustdds, one node `/epuck_sim`).
 //!
 //! # Topics
 //!
@@ -34,7 +35,8 @@
 //! Writers: reliable, volatile, keep last 10 ([`dds::writer_qos`]). A reliable writer serves
 //! rclpy subscribers with the default profile (reliable) and sensor-data ones (best effort)
 //! alike. Reader (`cmd_vel`): reliable, volatile, keep last 10 ([`dds::reader_qos`]),
-//! matching rclpy's default publisher; a best-effort `cmd_vel` publisher does not match.
+//! matching rclpy's default publisher; a best-effort `cmd_vel` publisher does not match
+//! (unless `--best-effort-commands`).
 //!
 //! # Stepping
 //!
@@ -58,109 +60,31 @@
 //!
 //! Scenario phases switch and (with `between_evaluations = "respawn"`) robots are placed
 //! again at evaluation boundaries counted in steps, as in the in-process run
-//! ([`session`]).
+//! ([`core::session`]).
 
-pub mod config;
-pub mod convert;
+pub mod core;
 pub mod dds;
-pub mod lockstep;
-pub mod session;
+pub mod settings;
 
 use std::process::ExitCode;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 
-use clap::Parser;
+pub use core::Summary;
+pub use settings::{Args, Options, Settings};
 
-pub use config::{Args, Mode, Settings, SimFileConfig};
-pub use dds::{NodeError, Summary, run, run_with_context};
-
-/// The simulator is `/epuck_sim` with no ROS parameters (its settings are flags and the
-/// configuration file): refuse what `--ros-args` cannot mean for it.
-fn check_ros_args(ros: &epuck_interfaces::ros_args::RosArgs) -> Result<(), String> {
-    ros.check_node_name("epuck_sim")?;
-    if ros
-        .namespace
-        .as_deref()
-        .is_some_and(|n| !n.trim_matches('/').is_empty())
-    {
-        return Err("the simulator runs in the root namespace (robots are /<prefix>_<i>: --namespace-prefix)".into());
-    }
-    for (name, _) in ros.parameters("/", "epuck_sim")? {
-        if name != "use_sim_time" {
-            return Err(format!(
-                "epuck_sim_node has no ROS parameter {name:?}: use its flags or --config"
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// The binary's entry point: parse flags, read the file and `ROS_DOMAIN_ID`, run.
+/// The binary's entry point: flags, experiment file and `ROS_DOMAIN_ID`, then the loop.
 pub fn main() -> ExitCode {
-    let (own, ros) = match epuck_interfaces::ros_args::split(std::env::args_os()) {
-        Ok(x) => x,
-        Err(e) => {
-            eprintln!("epuck_sim_node: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    if let Err(e) = check_ros_args(&ros) {
-        eprintln!("epuck_sim_node: {e}");
-        return ExitCode::from(2);
-    }
-    let args = Args::parse_from(own);
-    let file = match &args.config {
-        Some(path) => match SimFileConfig::load(path) {
-            Ok(f) => f,
-            Err(e) => {
-                eprintln!("epuck_sim_node: {e}");
-                return ExitCode::from(2);
-            }
-        },
-        None => SimFileConfig::default(),
-    };
-    let domain = std::env::var("ROS_DOMAIN_ID").ok();
-    let settings = match Settings::resolve(&args, file, domain.as_deref()) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("epuck_sim_node: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = Arc::clone(&stop);
-        epuck_interfaces::dds::on_interrupt("epuck_sim_node", move || {
-            stop.store(true, Ordering::Relaxed);
-        });
-    }
-    let summary_json = settings.summary_json;
-    match run(settings, stop) {
-        Ok(summary) => {
-            eprintln!(
-                "[epuck_sim] done: {} steps, {:.1} s sim in {:.1} s wall ({:.0} steps/s, {:.1}x real time), {} timed-out steps, {} rejected and {} malformed commands, {} targets found",
-                summary.steps,
-                summary.sim_time_s,
-                summary.wall_s,
-                summary.steps_per_s,
-                summary.real_time_factor,
-                summary.timed_out_steps,
-                summary.rejected_commands,
-                summary.malformed_messages,
-                summary.targets_found
-            );
-            if summary_json {
-                match serde_json::to_string(&summary) {
-                    Ok(line) => println!("{line}"),
-                    Err(e) => eprintln!("epuck_sim_node: summary: {e}"),
-                }
-            }
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("epuck_sim_node: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    let settings =
+        match epuck_interfaces::dds::resolve_main("epuck_sim_node", |a: &Args, ros, domain| {
+            Ok((Settings::from_args(a, ros, domain)?, a.summary_json))
+        }) {
+            Ok(s) => s,
+            Err(code) => return code,
+        };
+    let (settings, summary_json) = settings;
+    epuck_interfaces::dds::serve(
+        "epuck_sim_node",
+        settings.domain_id,
+        summary_json,
+        |context, stop| dds::run(context, settings, stop, None),
+    )
 }

@@ -13,8 +13,8 @@ use epuck_interfaces::msg::std_msgs::Header;
 use epuck_interfaces::robot::{PROXIMITY_SENSORS, Pose2, wrap_angle};
 use serde::Serialize;
 
-use crate::config::ProximityConfig;
-use crate::node::convert::range_to_raw;
+use crate::ProximityConfig;
+use crate::node::core::convert::range_to_raw;
 
 /// What the relay refuses (logged and counted by the shell; the relay goes on).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -29,20 +29,19 @@ pub mod settings;
 
 use std::process::ExitCode;
 
-pub use settings::{Args, NODE_NAME, RelayFileConfig, Settings};
+pub use settings::{Args, NODE_NAME, Settings};
 
 /// The binary's entry point.
 pub fn main() -> ExitCode {
-    let settings = match epuck_interfaces::dds::resolve_main(
+    let settings =
+        match epuck_interfaces::dds::resolve_main("epuck_relay_node", Settings::from_args) {
+            Ok(s) => s,
+            Err(code) => return code,
+        };
+    epuck_interfaces::dds::serve(
         "epuck_relay_node",
-        |a: &Args| a.config.clone(),
-        RelayFileConfig::load,
-        |a, f, domain, ros| Settings::resolve(a, f, domain)?.with_ros_args(a, ros),
-    ) {
-        Ok(s) => s,
-        Err(code) => return code,
-    };
-    epuck_interfaces::dds::serve("epuck_relay_node", settings.domain_id, |context, stop| {
-        dds::run(context, settings, stop)
-    })
+        settings.domain_id,
+        false,
+        |context, stop| dds::run(context, settings, stop),
+    )
 }

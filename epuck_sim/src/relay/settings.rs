@@ -1,16 +1,15 @@
-//! The relay's flags, its part of the configuration file, and the checked settings.
-
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+//! The relay's flags, the experiment's part it derives (the IR response table, to turn
+//! ranges back into raw values), and the checked settings.
 
 use clap::Parser;
+use epuck_interfaces::config::ExperimentConfig;
+use epuck_interfaces::config::args::ExperimentArgs;
 use epuck_interfaces::naming;
 use epuck_interfaces::robot::Pose2;
-use epuck_interfaces::ros_args::RobotArgs;
-use serde::Deserialize;
+use epuck_interfaces::ros_args::{RobotArgs, RosArgs};
+use serde::Serialize;
 
-use crate::WorldConfig;
-use crate::config::ProximityConfig;
+use crate::ProximityConfig;
 
 /// The node's name within the robot's namespace.
 pub const NODE_NAME: &str = "observation_relay";
@@ -24,16 +23,15 @@ pub const NODE_NAME: &str = "observation_relay";
              so that a real e-puck can run the search and PSO adapter nodes unchanged.",
     after_help = "One observation per odom message, once every ps<k> and the intensity have \
                   reported; readings older than --max-age-s skip the step. Inputs are read \
-                  best effort, which matches reliable and sensor-data publishers alike. \
-                  ROS_DOMAIN_ID is read from the environment (default 0)."
+                  best effort, which matches reliable and sensor-data publishers alike. The \
+                  IR response table (world.proximity) comes from --config, the experiment's \
+                  file. ROS_DOMAIN_ID is read from the environment (default 0)."
 )]
 pub struct Args {
     #[command(flatten)]
     pub robot: RobotArgs,
-    /// TOML file in the experiment's format (`swarm config`); only `world.proximity` (the IR
-    /// response table that turns ranges back into raw values) is read.
-    #[arg(long, value_name = "FILE")]
-    pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub experiment: ExperimentArgs,
     /// The sensor_msgs/Illuminance topic that carries the perceived emission intensity,
     /// relative to the namespace (e.g. `ls0`) or absolute.
     #[arg(long, default_value = "intensity")]
@@ -48,27 +46,12 @@ pub struct Args {
     pub max_age_s: f64,
 }
 
-/// The part of the experiment's configuration file the relay reads.
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(default)]
-pub struct RelayFileConfig {
-    pub world: WorldConfig,
-    #[serde(flatten)]
-    pub ignored: BTreeMap<String, toml::Value>,
-}
-
-impl RelayFileConfig {
-    pub fn load(path: &Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
-    }
-}
-
 /// Everything the relay needs, checked.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Settings {
     /// e.g. `/epuck_7`.
     pub namespace: String,
+    /// The experiment's IR response table (`world.proximity`).
     pub proximity: ProximityConfig,
     /// `(namespace, base name)` of the intensity topic.
     pub intensity_topic: (String, String),
@@ -120,12 +103,9 @@ fn topic_in(namespace: &str, topic: &str) -> Result<(String, String), String> {
 }
 
 impl Settings {
-    pub fn resolve(
-        args: &Args,
-        file: &RelayFileConfig,
-        ros_domain_id: Option<&str>,
-    ) -> Result<Self, String> {
-        file.world.validate().map_err(|e| e.to_string())?;
+    /// The relay for `args`'s robot in `experiment` (validated).
+    pub fn new(experiment: &ExperimentConfig, args: &Args, domain_id: u16) -> Result<Self, String> {
+        experiment.validate().map_err(|e| e.to_string())?;
         if !(args.max_age_s.is_finite() && args.max_age_s >= 0.0) {
             return Err(format!(
                 "--max-age-s must be a finite number >= 0, got {}",
@@ -136,31 +116,34 @@ impl Settings {
         Ok(Self {
             intensity_topic: topic_in(&namespace, &args.intensity_topic)?,
             namespace,
-            proximity: file.world.proximity.clone(),
+            proximity: experiment.world.proximity.clone(),
             odom_origin: parse_origin(&args.odom_origin)?,
             max_age_s: args.max_age_s,
-            domain_id: naming::domain_id_from(ros_domain_id)?,
+            domain_id,
         })
     }
 
-    /// Apply `--ros-args`: the namespace (`__ns`); the relay has no ROS parameters but
+    /// The binary's settings: the flags, the experiment they name, `ROS_DOMAIN_ID`, and
+    /// `--ros-args`: the namespace (`__ns`); the relay has no ROS parameters but
     /// `use_sim_time`, which changes nothing (it relays the stamps it gets).
-    pub fn with_ros_args(
-        mut self,
+    pub fn from_args(
         args: &Args,
-        ros: &epuck_interfaces::ros_args::RosArgs,
+        ros: &RosArgs,
+        ros_domain_id: Option<&str>,
     ) -> Result<Self, String> {
+        let experiment = args.experiment.load().map_err(|e| e.to_string())?;
+        let mut s = Self::new(&experiment, args, naming::domain_id_from(ros_domain_id)?)?;
         ros.check_node_name(NODE_NAME)?;
-        self.namespace = ros.namespace_or(&self.namespace);
-        self.intensity_topic = topic_in(&self.namespace, &args.intensity_topic)?;
-        for (name, _) in ros.parameters(&self.namespace, NODE_NAME)? {
+        s.namespace = ros.namespace_or(&s.namespace);
+        s.intensity_topic = topic_in(&s.namespace, &args.intensity_topic)?;
+        for (name, _) in ros.parameters(&s.namespace, NODE_NAME)? {
             if name != "use_sim_time" {
                 return Err(format!(
                     "epuck_relay_node has no ROS parameter {name:?}: use its flags"
                 ));
             }
         }
-        Ok(self)
+        Ok(s)
     }
 }
 
@@ -168,31 +151,39 @@ impl Settings {
 mod tests {
     use super::*;
 
-    fn args(extra: &[&str]) -> Result<Settings, String> {
+    fn settings(extra: &[&str], ros: &[&str]) -> Result<Settings, String> {
         let mut argv = vec!["epuck_relay_node", "--robot-id", "2"];
         argv.extend_from_slice(extra);
         let a = Args::try_parse_from(argv).map_err(|e| e.to_string())?;
-        Settings::resolve(&a, &RelayFileConfig::default(), None)
+        let (_, ros) = epuck_interfaces::ros_args::split(
+            std::iter::once("x")
+                .chain(ros.iter().copied())
+                .map(std::ffi::OsString::from),
+        )?;
+        Settings::from_args(&a, &ros, None)
     }
 
     #[test]
     fn defaults_topics_and_bad_flags() {
-        let s = args(&[]).unwrap();
+        let s = settings(&[], &[]).unwrap();
         assert_eq!(s.namespace, "/epuck_2");
         assert_eq!(s.intensity_topic, ("/epuck_2".into(), "intensity".into()));
         assert_eq!(s.odom_origin, Pose2::default());
         assert_eq!(s.proximity, ProximityConfig::default());
-        let s = args(&[
-            "--intensity-topic",
-            "/lab/light",
-            "--odom-origin",
-            "1,2.5,-0.5",
-        ])
+        let s = settings(
+            &[
+                "--intensity-topic",
+                "/lab/light",
+                "--odom-origin",
+                "1,2.5,-0.5",
+            ],
+            &[],
+        )
         .unwrap();
         assert_eq!(s.intensity_topic, ("/lab".into(), "light".into()));
         assert_eq!((s.odom_origin.y_m, s.odom_origin.heading_rad), (2.5, -0.5));
         assert_eq!(
-            args(&["--intensity-topic", "/light"])
+            settings(&["--intensity-topic", "/light"], &[])
                 .unwrap()
                 .intensity_topic
                 .0,
@@ -207,31 +198,38 @@ mod tests {
             &["--intensity-topic", ""],
             &["--namespace-prefix", "9"],
         ] {
-            assert!(args(bad).is_err(), "{bad:?}");
+            assert!(settings(bad, &[]).is_err(), "{bad:?}");
         }
     }
 
     #[test]
     fn the_file_gives_the_ir_table_and_ros_args_the_namespace() {
-        let f: RelayFileConfig = toml::from_str(
+        let dir = std::env::temp_dir().join(format!("relay_settings_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("e.toml");
+        std::fs::write(
+            &f,
             "seed = 3\n[world.proximity]\nresponse = [[0.0, 1000.0, 0.0], [0.05, 50.0, 0.0]]\n",
         )
         .unwrap();
-        let a = Args::try_parse_from(["x", "--robot-id", "0"]).unwrap();
-        let s = Settings::resolve(&a, &f, None).unwrap();
+        let file = f.to_str().unwrap();
+        let s = settings(&["--config", file], &[]).unwrap();
         assert_eq!(s.proximity.clear_value(), 50.0);
-        let (_, ros) = epuck_interfaces::ros_args::split(
-            ["x", "--ros-args", "-r", "__ns:=/lab_0"].map(std::ffi::OsString::from),
-        )
-        .unwrap();
-        let s = s.with_ros_args(&a, &ros).unwrap();
+        let s = settings(&["--config", file], &["--ros-args", "-r", "__ns:=/lab_0"]).unwrap();
         assert_eq!(s.intensity_topic, ("/lab_0".into(), "intensity".into()));
-        let (_, bad) = epuck_interfaces::ros_args::split(
-            ["x", "--ros-args", "-p", "gain:=1"].map(std::ffi::OsString::from),
-        )
-        .unwrap();
-        assert!(s.with_ros_args(&a, &bad).unwrap_err().contains("gain"));
-        let broken: RelayFileConfig = toml::from_str("[world.proximity]\nresponse = []\n").unwrap();
-        assert!(Settings::resolve(&a, &broken, None).is_err());
+        assert!(
+            settings(&[], &["--ros-args", "-p", "gain:=1"])
+                .unwrap_err()
+                .contains("gain")
+        );
+        std::fs::write(&f, "[world.proximity]\nresponse = []\n").unwrap();
+        assert!(settings(&["--config", file], &[]).is_err());
+        std::fs::write(&f, "[world]\nrobotz = 2\n").unwrap();
+        assert!(
+            settings(&["--config", file], &[])
+                .unwrap_err()
+                .contains("robotz")
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -11,10 +11,10 @@ use epuck_sim::Scenario;
 use indicatif::{ProgressBar, ProgressStyle};
 use pso_adapter::Neighbourhood;
 
-use crate::reproduce::aggregate::{Evaluations, FINAL_WINDOW, aggregate};
-use crate::reproduce::grid::{GRID_JSON, GridSpec, Progress, Shard, run_grid};
-use crate::reproduce::load_all;
-use crate::reproduce::output::write_outputs;
+use crate::analysis::aggregate::{Evaluations, FINAL_WINDOW, aggregate};
+use crate::analysis::files::write_outputs;
+use crate::reproduction::grid::{BestFoundSpec, GridSpec, Job, Shard};
+use crate::reproduction::runs::{GRID_JSON, Progress, RunRecord, load_all, run_grid};
 
 /// Options of the analysis step, shared by `reproduce` and `aggregate`.
 #[derive(Debug, Args)]
@@ -52,7 +52,7 @@ pub struct ReproduceArgs {
     #[arg(long, default_value_t = GridSpec::default().master_seed)]
     seed: u64,
     #[command(flatten)]
-    run: super::RunOptions,
+    run: epuck_interfaces::config::args::ExperimentFileArgs,
     /// Re-evaluations of every final personal best for the best-found selection (§4.2: 5).
     #[arg(long, default_value_t = GridSpec::default().best_found.reevaluations)]
     reevaluations: usize,
@@ -81,7 +81,7 @@ pub struct ReproduceArgs {
 
 impl ReproduceArgs {
     fn spec(&self) -> Result<GridSpec> {
-        let base = self.run.load()?;
+        let base = self.run.read()?;
         let scenarios = self
             .scenarios
             .iter()
@@ -93,7 +93,7 @@ impl ReproduceArgs {
             scenarios,
             neighbourhoods: self.neighbourhoods.clone(),
             base,
-            best_found: crate::reproduce::grid::BestFoundSpec {
+            best_found: BestFoundSpec {
                 reevaluations: self.reevaluations,
                 group_evaluations: self.group_evaluations,
             },
@@ -234,10 +234,7 @@ pub fn reproduce(args: &ReproduceArgs) -> Result<()> {
 fn analyse(
     dir: &Path,
     spec: &GridSpec,
-    records: &[(
-        crate::reproduce::grid::Job,
-        crate::reproduce::grid::RunRecord,
-    )],
+    records: &[(Job, RunRecord)],
     analysis: &AnalysisArgs,
 ) -> Result<()> {
     let agg = aggregate(spec, records, analysis.final_window);

@@ -11,9 +11,9 @@ use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 
-use super::config::{AdaptationConfig, ConfigError};
 use super::stats::mean_and_sem;
 use crate::seeds::{Stream, derive};
+use epuck_interfaces::config::{ConfigError, ExperimentConfig};
 
 /// Where the wall time of evaluations went (see [`Adaptation::evaluate_profiled`]).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -107,7 +107,7 @@ pub enum AdaptationError {
 
 /// The state of one in-process adaptation run.
 pub struct Adaptation {
-    config: AdaptationConfig,
+    config: ExperimentConfig,
     world: World,
     controllers: Vec<ChemotaxisController>,
     controller_rngs: Vec<Pcg64Mcg>,
@@ -122,7 +122,7 @@ pub struct Adaptation {
 
 impl Adaptation {
     /// Validate the configuration, place robots and targets, initialise the particles.
-    pub fn new(config: AdaptationConfig) -> Result<Self, AdaptationError> {
+    pub fn new(config: ExperimentConfig) -> Result<Self, AdaptationError> {
         config.validate()?;
         let n = config.world.robots;
         let seed = config.seed;
@@ -132,7 +132,7 @@ impl Adaptation {
             config.world.clone(),
             first.targets,
             first.power,
-            derive(seed, Stream::World, 0),
+            config.world_seed(),
         )?;
         let rngs = |stream| {
             (0..n as u64)
@@ -163,7 +163,7 @@ impl Adaptation {
         })
     }
 
-    pub fn config(&self) -> &AdaptationConfig {
+    pub fn config(&self) -> &ExperimentConfig {
         &self.config
     }
 

@@ -11,8 +11,8 @@ use epuck_search::SearchParams;
 use serde::{Deserialize, Serialize};
 
 use super::adaptation::IterationOutcome;
-use super::config::AdaptationConfig;
 use super::stats::mean_and_sem;
+use epuck_interfaces::config::ExperimentConfig;
 
 /// One row of `iterations.csv`. Both evaluations of the iteration are reported; the
 /// paper's curves (Fig. 2, 4) do not say which one they plot, see the README.
@@ -45,7 +45,7 @@ pub struct IterationRow {
 }
 
 impl IterationRow {
-    pub fn new(outcome: &IterationOutcome, config: &AdaptationConfig) -> Self {
+    pub fn new(outcome: &IterationOutcome, config: &ExperimentConfig) -> Self {
         let (pbest_fitness_mean, pbest_fitness_sem) = outcome.personal_best.individual_mean_sem();
         let (new_fitness_mean, new_fitness_sem) = outcome.new_position.individual_mean_sem();
         let phase = &config.scenario.phases[outcome.phase];
@@ -99,7 +99,7 @@ pub struct BestParticle {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     pub tool: String,
-    pub config: AdaptationConfig,
+    pub config: ExperimentConfig,
     pub completed_iterations: usize,
     pub complete: bool,
     pub wall_time_s: f64,
@@ -110,7 +110,7 @@ pub struct Summary {
 
 impl Summary {
     /// The summary of a run of `tool` that has not completed an iteration yet.
-    pub fn started(tool: String, config: &AdaptationConfig) -> Self {
+    pub fn started(tool: String, config: &ExperimentConfig) -> Self {
         Self {
             tool,
             config: config.clone(),
@@ -150,7 +150,7 @@ impl RunRecorder {
 
     /// Create `dir` (and parents) and start a run there. Refuses a directory that already
     /// holds a run unless `overwrite`.
-    pub fn create(dir: &Path, config: &AdaptationConfig, overwrite: bool) -> Result<Self> {
+    pub fn create(dir: &Path, config: &ExperimentConfig, overwrite: bool) -> Result<Self> {
         let csv_path = dir.join(Self::ITERATIONS_CSV);
         if !overwrite && (csv_path.exists() || dir.join(Self::SUMMARY_JSON).exists()) {
             anyhow::bail!(
@@ -183,33 +183,5 @@ impl RunRecorder {
     pub fn write_summary(&self, summary: &Summary) -> Result<()> {
         let json = serde_json::to_vec_pretty(summary)?;
         write_atomic(&self.dir.join(Self::SUMMARY_JSON), &json)
-    }
-}
-
-/// The progress bar of a run, one tick per PSO iteration (hidden with `quiet`): the same
-/// for `swarm adapt` and `swarm launch`, which write the same files.
-pub fn iterations_bar(iterations: usize, quiet: bool) -> indicatif::ProgressBar {
-    let bar = if quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        indicatif::ProgressBar::new(iterations as u64)
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {pos}/{len} iterations, ETA {eta}  {msg}",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
-    bar
-}
-
-/// `line` above the bar; on stderr when the bar is not drawn (stderr is not a terminal, or
-/// `quiet`), so that warnings and per-iteration lines still reach a log file.
-pub fn println_above(bar: &indicatif::ProgressBar, line: impl AsRef<str>) {
-    if bar.is_hidden() {
-        eprintln!("{}", line.as_ref());
-    } else {
-        bar.println(line);
     }
 }

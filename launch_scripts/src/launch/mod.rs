@@ -23,7 +23,7 @@ use ros2_client::{Context, ContextOptions, NodeName, NodeOptions};
 use serde::Serialize;
 use tokio::sync::watch;
 
-use crate::experiment::{AdaptationConfig, IterationRow, RunRecorder, Summary, println_above};
+use crate::experiment::{ExperimentConfig, IterationRow, RunRecorder, Summary, println_above};
 use monitor::Monitor;
 use plan::Stepping;
 
@@ -91,7 +91,7 @@ pub struct LaunchReport {
 }
 
 /// Run one launch of `config`. Returns the report; the run's files are in `options.out`.
-pub fn run(config: &AdaptationConfig, options: &LaunchOptions) -> Result<LaunchReport> {
+pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchReport> {
     config.validate()?;
     let domain_id =
         epuck_interfaces::naming::domain_id_from(std::env::var("ROS_DOMAIN_ID").ok().as_deref())
@@ -109,18 +109,26 @@ pub fn run(config: &AdaptationConfig, options: &LaunchOptions) -> Result<LaunchR
     }
 
     // The simulator steps on a thread of its own (its loop is busy; the robots' nodes and
-    // the monitor share this thread).
+    // the monitor share this thread). One stop for every node.
     let one_process = options.processes == Processes::One;
-    let mut sim_settings = plan::sim_settings(config, domain_id, options.stepping, one_process)?;
+    let sim_settings = plan::sim_settings(config, domain_id, options.stepping, one_process)?;
     let sim_ready = Arc::new(AtomicBool::new(false));
-    sim_settings.ready = Some(Arc::clone(&sim_ready));
-    let sim_stop = Arc::new(AtomicBool::new(false));
-    let sim = {
+    let (stop_tx, stop_rx) = watch::channel(false);
+    let sim: SimThread = {
         let context = context.clone();
-        let stop = Arc::clone(&sim_stop);
+        let stop = stop_rx.clone();
+        let ready = Arc::clone(&sim_ready);
         std::thread::Builder::new()
             .name("epuck_sim".into())
-            .spawn(move || epuck_sim::node::run_with_context(context, sim_settings, stop))
+            .spawn(move || {
+                shared::block_on_local(epuck_sim::node::dds::run(
+                    context,
+                    sim_settings,
+                    stop,
+                    Some(ready),
+                ))
+                .and_then(|r| r)
+            })
             .context("starting the simulator thread")?
     };
 
@@ -130,7 +138,6 @@ pub fn run(config: &AdaptationConfig, options: &LaunchOptions) -> Result<LaunchR
     }
 
     let mut children = Vec::new();
-    let (stop_tx, stop_rx) = watch::channel(false);
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_time()
         .build()
@@ -142,7 +149,7 @@ pub fn run(config: &AdaptationConfig, options: &LaunchOptions) -> Result<LaunchR
         Processes::One => {
             for i in 0..n {
                 let s =
-                    plan::search_settings(config, i, domain_id, options.parameter_services, true);
+                    plan::search_settings(config, i, domain_id, options.parameter_services, true)?;
                 let a = plan::adapter_settings(
                     config,
                     i,
@@ -205,7 +212,6 @@ pub fn run(config: &AdaptationConfig, options: &LaunchOptions) -> Result<LaunchR
     bar.finish_and_clear();
 
     // Stop everything and collect the nodes' figures.
-    sim_stop.store(true, Ordering::Relaxed);
     let _ = stop_tx.send(true);
     let mut totals = NodeTotals::default();
     let mut node_errors = Vec::new();
@@ -281,6 +287,9 @@ pub fn run(config: &AdaptationConfig, options: &LaunchOptions) -> Result<LaunchR
     Ok(report)
 }
 
+/// The simulator node's thread and what it returns.
+type SimThread = std::thread::JoinHandle<Result<epuck_sim::node::Summary, shared::DdsError>>;
+
 struct Watched {
     completed: u64,
     interrupted: bool,
@@ -292,12 +301,12 @@ struct Watched {
 #[allow(clippy::too_many_arguments)]
 async fn watch_run(
     context: &Context,
-    config: &AdaptationConfig,
+    config: &ExperimentConfig,
     recorder: &mut RunRecorder,
     summary: &mut Summary,
     bar: &ProgressBar,
     quiet: bool,
-    sim: &std::thread::JoinHandle<Result<epuck_sim::node::Summary, epuck_sim::node::NodeError>>,
+    sim: &SimThread,
     interrupted: &AtomicBool,
     started: Instant,
 ) -> Result<Watched> {
@@ -463,7 +472,7 @@ fn stop_child(c: &mut Child) {
 /// `swarm robot`: one robot's search and adapter nodes in a participant of their own (what
 /// `--processes per-robot` starts). Runs until SIGINT or SIGTERM.
 pub fn run_robot(
-    config: &AdaptationConfig,
+    config: &ExperimentConfig,
     robot_id: usize,
     parameter_services: bool,
     neighbour_timeout_s: f64,
@@ -484,7 +493,7 @@ pub fn run_robot(
     shared::on_interrupt("swarm robot", move || {
         let _ = stop_tx.send(true);
     });
-    let search = plan::search_settings(config, robot_id, domain_id, parameter_services, false);
+    let search = plan::search_settings(config, robot_id, domain_id, parameter_services, false)?;
     let adapter = plan::adapter_settings(config, robot_id, domain_id, false, neighbour_timeout_s)?;
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_time()

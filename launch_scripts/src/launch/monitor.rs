@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use epuck_interfaces::msg::epuck::{ParticleState, SwarmStatus};
 use epuck_search::SearchParams;
 
-use crate::experiment::{AdaptationConfig, Evaluation, IterationOutcome};
+use crate::experiment::{Evaluation, ExperimentConfig, IterationOutcome};
 
 /// Evaluations per iteration, as the global evaluation index counts them.
 const PER_ITERATION: u64 = pso_adapter::EVALUATIONS_PER_ITERATION as u64;
@@ -28,7 +28,7 @@ pub enum Ignored {
 /// Collects one run.
 #[derive(Debug)]
 pub struct Monitor {
-    config: AdaptationConfig,
+    config: ExperimentConfig,
     /// Global evaluation index → targets found before it began.
     found_before: BTreeMap<u64, u64>,
     states: BTreeMap<u64, BTreeMap<u32, ParticleState>>,
@@ -37,7 +37,7 @@ pub struct Monitor {
 }
 
 impl Monitor {
-    pub fn new(config: AdaptationConfig) -> Self {
+    pub fn new(config: ExperimentConfig) -> Self {
         Self {
             config,
             found_before: BTreeMap::new(),
@@ -173,10 +173,10 @@ mod tests {
     use super::*;
     use epuck_interfaces::msg::builtin_interfaces::Time;
 
-    fn config() -> AdaptationConfig {
-        let mut c = AdaptationConfig {
+    fn config() -> ExperimentConfig {
+        let mut c = ExperimentConfig {
             iterations: 2,
-            ..AdaptationConfig::default()
+            ..ExperimentConfig::default()
         };
         c.world.robots = 2;
         c

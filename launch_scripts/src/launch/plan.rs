@@ -1,22 +1,18 @@
 //! Which nodes a launch starts and with what settings, all derived from one
-//! [`AdaptationConfig`] (the same file `swarm adapt` runs), so the DDS run and the
+//! [`ExperimentConfig`] (the same file `swarm adapt` runs), so the DDS run and the
 //! in-process run are the same experiment. The ROS 2 launch files in `launch_scripts/launch`
 //! describe the same nodes (a test checks them against [`plan`]).
 
 use std::collections::BTreeMap;
 use std::time::Duration;
 
-use anyhow::{Context, Result};
-use clap::Parser;
+use anyhow::Result;
+use epuck_interfaces::config::ExperimentConfig;
 use epuck_interfaces::naming;
-use epuck_interfaces::seeds::{Stream, derive};
-use epuck_search::node::core::ParameterSource;
 use epuck_search::{PARAM_NAMES, SearchParams};
-use epuck_sim::node::config::ScenarioSpec;
-use pso_adapter::node::core::AdapterSetup;
+use epuck_sim::node::settings::RunFor;
+use pso_adapter::node::settings::FitnessFrom;
 use serde::Serialize;
-
-use crate::experiment::AdaptationConfig;
 
 /// The namespace prefix of every robot (`/epuck_<i>`).
 pub const NAMESPACE_PREFIX: &str = naming::DEFAULT_PREFIX;
@@ -32,72 +28,50 @@ pub struct Stepping {
     pub start_delay: Duration,
 }
 
-/// The simulator node's settings for `config`: the world seed derived as the in-process
-/// run derives it, the run's length in steps, and a start that waits for every robot's
-/// search node and adapter (two readers on `observation`).
-/// `one_process`: the robots' nodes share the simulator's participant, so commands and
-/// observations are read best effort (nothing is lost within a participant; the science
-/// test checks every sample arrived).
+/// The simulator node's settings for `config`: the world, scenario and seed as the
+/// in-process run derives them, the experiment's length, and a start that waits for every
+/// robot's search node and adapter (two readers on `observation`).
+/// `one_process`: the robots' nodes share the simulator's participant, so commands are
+/// read best effort (nothing is lost within a participant; the science test checks every
+/// sample arrived).
 pub fn sim_settings(
-    config: &AdaptationConfig,
+    config: &ExperimentConfig,
     domain_id: u16,
     stepping: Stepping,
     one_process: bool,
 ) -> Result<epuck_sim::node::Settings> {
-    use epuck_sim::node::{Args, SimFileConfig};
-    let args = Args::try_parse_from(["epuck_sim_node"]).context("simulator defaults")?;
-    let file = SimFileConfig {
-        seed: Some(derive(config.seed, Stream::World, 0)),
-        evaluation_s: config.evaluation_s,
-        evaluations_per_iteration: pso_adapter::EVALUATIONS_PER_ITERATION,
-        between_evaluations: config.between_evaluations,
-        scenario: ScenarioSpec::Full(config.scenario.clone()),
-        world: config.world.clone(),
-        ignored: BTreeMap::new(),
+    let options = epuck_sim::node::Options {
+        wait_for_robots: config.world.robots,
+        // The search node and the adapter both read `observation`.
+        wait_for_readers: vec!["observation:2".into()],
+        start_timeout: stepping.start_timeout,
+        lockstep_timeout: stepping.lockstep_timeout,
+        start_delay: stepping.start_delay,
+        run_for: RunFor::Experiment,
+        best_effort_commands: one_process,
+        progress_every: None,
+        ..Default::default()
     };
-    let mut s = epuck_sim::node::Settings::resolve(&args, file, None)?;
-    s.domain_id = domain_id;
-    s.steps = Some(config.steps_per_iteration() * config.iterations as u64);
-    s.wait_for_robots = config.world.robots;
-    // The search node and the adapter both read `observation`.
-    s.start_readers = vec!["observation:2".into()];
-    s.start_timeout = stepping.start_timeout;
-    s.lockstep_timeout = stepping.lockstep_timeout;
-    s.start_delay = stepping.start_delay;
-    s.best_effort_commands = one_process;
-    s.progress_every = None;
-    Ok(s)
-}
-
-fn namespace(i: usize) -> String {
-    // The prefix is a constant that passes the check.
-    naming::robot_namespace(&format!("/{NAMESPACE_PREFIX}"), i)
+    epuck_sim::node::Settings::new(config, options, domain_id).map_err(anyhow::Error::msg)
 }
 
 /// Search node `i`: the run's controller settings, parameters from its adapter.
 /// `parameter_services`: offer the ROS parameter services (`ros2 param`); they add 13
 /// DDS endpoints per node, which slows a one-participant launch (BENCHMARKS.md).
 pub fn search_settings(
-    config: &AdaptationConfig,
+    config: &ExperimentConfig,
     i: usize,
     domain_id: u16,
     parameter_services: bool,
     one_process: bool,
-) -> epuck_search::node::Settings {
-    epuck_search::node::Settings {
-        robot_id: i,
-        namespace: namespace(i),
-        controller: config.controller_config(),
-        initial: SearchParams::default(),
-        source: ParameterSource::Adapter,
-        seed: config.seed,
-        parameter_wait: Duration::from_secs_f64(
-            epuck_search::node::settings::DEFAULT_PARAMETER_WAIT_S,
-        ),
+) -> Result<epuck_search::node::Settings> {
+    let options = epuck_search::node::Options {
         parameter_services,
         best_effort_inputs: one_process,
-        domain_id,
-    }
+        ..Default::default()
+    };
+    epuck_search::node::Settings::for_robot(config, i, options, domain_id)
+        .map_err(anyhow::Error::msg)
 }
 
 /// Adapter node `i`: the run's PSO, ranges, evaluation length and neighbourhood; it takes
@@ -105,32 +79,25 @@ pub fn search_settings(
 /// less per robot and step: BENCHMARKS.md). `neighbour_timeout_s`: sim seconds a particle
 /// waits for its neighbours' states (the in-process swarm has no such wait).
 pub fn adapter_settings(
-    config: &AdaptationConfig,
+    config: &ExperimentConfig,
     i: usize,
     domain_id: u16,
     one_process: bool,
     neighbour_timeout_s: f64,
 ) -> Result<pso_adapter::node::Settings> {
-    let setup = AdapterSetup {
-        robot_id: i,
-        swarm_size: config.world.robots,
-        neighbourhood: config.neighbourhood,
-        pso: config.pso.clone(),
-        ranges: config.param_ranges,
-        evaluation_s: config.evaluation_s,
-        sample_period_s: config.world.control_step_s,
-        max_intensity: config.world.emission.max_intensity,
+    let options = pso_adapter::node::Options {
         neighbour_timeout_s,
-    };
-    setup.validate().map_err(anyhow::Error::msg)?;
-    Ok(pso_adapter::node::Settings {
-        setup,
-        namespace: namespace(i),
-        seed: config.seed,
-        domain_id,
-        fitness_from: pso_adapter::node::settings::FitnessFrom::Observation,
+        fitness_from: FitnessFrom::Observation,
         best_effort_inputs: one_process,
-    })
+        ..Default::default()
+    };
+    pso_adapter::node::Settings::for_robot(config, i, options, domain_id)
+        .map_err(anyhow::Error::msg)
+}
+
+fn namespace(i: usize) -> String {
+    // The prefix is a constant that passes the check.
+    naming::robot_namespace(&format!("/{NAMESPACE_PREFIX}"), i)
 }
 
 /// One node of the launch, as a ROS 2 launch file names it.
@@ -145,7 +112,7 @@ pub struct NodePlan {
 }
 
 /// Every node of a launch of `config`, in start order.
-pub fn plan(config: &AdaptationConfig) -> Vec<NodePlan> {
+pub fn plan(config: &ExperimentConfig) -> Vec<NodePlan> {
     let mut nodes = vec![NodePlan {
         package: "epuck_sim",
         executable: "epuck_sim_node",
@@ -179,10 +146,10 @@ mod tests {
 
     #[test]
     fn settings_follow_the_configuration() {
-        let mut c = AdaptationConfig {
+        let mut c = ExperimentConfig {
             iterations: 3,
             evaluation_s: 8.0,
-            ..AdaptationConfig::default()
+            ..ExperimentConfig::default()
         };
         c.world.robots = 4;
         let stepping = Stepping {
@@ -192,14 +159,14 @@ mod tests {
         };
         let s = sim_settings(&c, 3, stepping, true).unwrap();
         assert_eq!(s.steps, Some(125 * 2 * 3));
-        assert_eq!(s.seed, derive(c.seed, Stream::World, 0));
-        assert_eq!(s.wait_for_robots, 4);
+        assert_eq!(s.world_seed, c.world_seed());
+        assert_eq!(s.options.wait_for_robots, 4);
         assert_eq!(s.domain_id, 3);
         let a = adapter_settings(&c, 2, 0, false, 5.0).unwrap();
         assert_eq!(a.namespace, "/epuck_2");
         assert_eq!(a.setup.swarm_size, 4);
         assert_eq!(
-            search_settings(&c, 2, 0, false, false).controller,
+            search_settings(&c, 2, 0, false, false).unwrap().controller,
             c.controller_config()
         );
         let p = plan(&c);

@@ -12,10 +12,10 @@
 //! answer to it meanwhile, see `epuck_search::node::core`). So an adaptation over DDS
 //! measures exactly the samples of the in-process run.
 
+use epuck_interfaces::config::{ExperimentConfig, ParamError, ParamRanges};
 use epuck_interfaces::msg::builtin_interfaces::Time;
 use epuck_interfaces::msg::epuck::{ParticleState as ParticleStateMsg, SearchParameters};
 use epuck_interfaces::robot::control_steps;
-use epuck_search::{ParamError, ParamRanges};
 use rand::Rng;
 
 use crate::{
@@ -42,7 +42,7 @@ pub enum Output {
 }
 
 /// Static settings of one robot's adapter.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct AdapterSetup {
     pub robot_id: usize,
     pub swarm_size: usize,
@@ -58,6 +58,26 @@ pub struct AdapterSetup {
 }
 
 impl AdapterSetup {
+    /// Robot `robot_id`'s part of `experiment`: its swarm, neighbourhood, PSO, ranges,
+    /// evaluation length, sampling period (the control step) and intensity limit.
+    pub fn for_robot(
+        experiment: &ExperimentConfig,
+        robot_id: usize,
+        neighbour_timeout_s: f64,
+    ) -> Self {
+        Self {
+            robot_id,
+            swarm_size: experiment.world.robots,
+            neighbourhood: experiment.neighbourhood,
+            pso: experiment.pso.clone(),
+            ranges: experiment.param_ranges,
+            evaluation_s: experiment.evaluation_s,
+            sample_period_s: experiment.world.control_step_s,
+            max_intensity: experiment.world.emission.max_intensity,
+            neighbour_timeout_s,
+        }
+    }
+
     /// The evaluation as the simulator counts it: a whole number of sample periods.
     pub fn effective_evaluation_s(&self) -> f64 {
         self.steps_per_evaluation() * self.sample_period_s

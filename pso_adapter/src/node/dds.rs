@@ -53,12 +53,12 @@ pub async fn run(
         )
         .map_err(dds("create node"))?;
     let qos = shared::reliable(10);
-    let reader_qos = shared::input_reader(settings.best_effort_inputs, 10);
+    let reader_qos = shared::input_reader(settings.options.best_effort_inputs, 10);
     // Particle states of up to 50 neighbours may arrive at once.
     let states_qos = shared::reliable_reader(64);
     type Samples<'a> =
         std::pin::Pin<Box<dyn futures::Stream<Item = Result<(Time, f64), String>> + 'a>>;
-    let (intensity, observation) = match settings.fitness_from {
+    let (intensity, observation) = match settings.options.fitness_from {
         FitnessFrom::Intensity => (
             Some(shared::subscription::<Illuminance>(
                 &mut node,

@@ -22,20 +22,19 @@ pub mod settings;
 
 use std::process::ExitCode;
 
-pub use settings::{AdapterFileConfig, Args, NEIGHBOURHOOD_TOPIC, NODE_NAME, Settings};
+pub use settings::{Args, NEIGHBOURHOOD_TOPIC, NODE_NAME, Options, Settings};
 
 /// The binary's entry point.
 pub fn main() -> ExitCode {
-    let settings = match epuck_interfaces::dds::resolve_main(
+    let settings =
+        match epuck_interfaces::dds::resolve_main("pso_adapter_node", Settings::from_args) {
+            Ok(s) => s,
+            Err(code) => return code,
+        };
+    epuck_interfaces::dds::serve(
         "pso_adapter_node",
-        |a: &Args| a.config.clone(),
-        AdapterFileConfig::load,
-        |a, f, domain, ros| Settings::resolve(a, f, domain)?.with_ros_args(ros),
-    ) {
-        Ok(s) => s,
-        Err(code) => return code,
-    };
-    epuck_interfaces::dds::serve("pso_adapter_node", settings.domain_id, |context, stop| {
-        dds::run(context, settings, stop)
-    })
+        settings.domain_id,
+        false,
+        |context, stop| dds::run(context, settings, stop),
+    )
 }

@@ -1,17 +1,17 @@
-//! What an adapter node runs: flags, the optional configuration file, and the checked
-//! [`Settings`] (which the launcher also builds directly).
-
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+//! What an adapter node runs: its flags, the experiment's part it derives (swarm size,
+//! neighbourhood, PSO constants, ranges, evaluation length, sampling, intensity limit, seed),
+//! how it listens ([`Options`]), and the checked [`Settings`], which `swarm launch` builds
+//! as a value from the same configuration.
 
 use clap::Parser;
+use epuck_interfaces::config::ExperimentConfig;
+use epuck_interfaces::config::args::ExperimentArgs;
 use epuck_interfaces::naming;
-use epuck_interfaces::ros_args::RobotArgs;
-use epuck_search::{ControllerConfig, ParamRanges};
-use serde::Deserialize;
+use epuck_interfaces::ros_args::{RobotArgs, RosArgs};
+use serde::Serialize;
 
 use super::core::AdapterSetup;
-use crate::{AdapterConfig, Neighbourhood, PsoParams};
+use crate::AdapterConfig;
 
 /// Name of every adapter node (in its robot's namespace: `/epuck_7/pso_adapter`).
 pub const NODE_NAME: &str = "pso_adapter";
@@ -20,7 +20,7 @@ pub const NODE_NAME: &str = "pso_adapter";
 pub const NEIGHBOURHOOD_TOPIC: (&str, &str) = ("/swarm", "particle_states");
 
 /// Which topic the adapter measures its robot's intensity on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum FitnessFrom {
     /// `<ns>/intensity` (sensor_msgs/Illuminance), the standard topic: a real robot's
@@ -31,6 +31,31 @@ pub enum FitnessFrom {
     Observation,
 }
 
+/// How the adapter listens and waits: everything that is not the experiment. Built from
+/// the flags by the binary, as a value by `swarm launch`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Options {
+    /// Robots live under `{namespace_prefix}_{i}`, starting with `/`.
+    pub namespace_prefix: String,
+    /// Sim seconds to wait for the neighbours' states before moving with those that came
+    /// (not in the paper, which assumes synchronised robots).
+    pub neighbour_timeout_s: f64,
+    pub fitness_from: FitnessFrom,
+    /// Read the samples best effort (for a simulator in the same participant).
+    pub best_effort_inputs: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            namespace_prefix: format!("/{}", naming::DEFAULT_PREFIX),
+            neighbour_timeout_s: AdapterConfig::default().neighbour_timeout_s,
+            fitness_from: FitnessFrom::Intensity,
+            best_effort_inputs: false,
+        }
+    }
+}
+
 /// Command line of `pso_adapter_node`.
 #[derive(Debug, Clone, Parser)]
 #[command(
@@ -39,35 +64,22 @@ pub enum FitnessFrom {
              node: measures fitness from <ns>/intensity over sim-time evaluations, exchanges \
              particle states with its neighbours on /swarm/particle_states, and assigns its \
              search node's parameters on <ns>/search_parameters.",
-    after_help = "ROS_DOMAIN_ID is read from the environment (default 0)."
+    after_help = "The swarm size, neighbourhood, PSO constants, parameter ranges, evaluation \
+                  length and master seed come from --config and the flags that override it, \
+                  as for `swarm launch`. ROS_DOMAIN_ID is read from the environment \
+                  (default 0)."
 )]
 pub struct Args {
     /// The robot (and its particle's index).
     #[command(flatten)]
     pub robot: RobotArgs,
-    /// Swarm size (overrides `world.robots` of the file; one of the two is needed).
-    #[arg(long)]
-    pub robots: Option<usize>,
-    /// Master seed of the run; the particle's random stream is derived from it and the
-    /// robot id as in the in-process run.
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// TOML file in the experiment's format (`swarm config`): `seed`, `evaluation_s`,
-    /// `neighbourhood`, `[pso]`, `[param_ranges]`, `world.robots`, `world.control_step_s`
-    /// and `world.emission.max_intensity` are read.
-    #[arg(long, value_name = "FILE")]
-    pub config: Option<PathBuf>,
-    /// `lbest`, `ibest`, `gbest` or `ring:K` (overrides the file).
-    #[arg(long)]
-    pub neighbourhood: Option<Neighbourhood>,
-    /// Evaluation length in sim seconds (overrides the file; §4.1: 120).
-    #[arg(long)]
-    pub evaluation_s: Option<f64>,
+    #[command(flatten)]
+    pub experiment: ExperimentArgs,
     /// Sim seconds to wait for the neighbours' states before moving with those that came.
-    #[arg(long)]
-    pub neighbour_timeout_s: Option<f64>,
+    #[arg(long, default_value_t = Options::default().neighbour_timeout_s)]
+    pub neighbour_timeout_s: f64,
     /// Where the robot's intensity samples come from.
-    #[arg(long, value_enum, default_value_t = FitnessFrom::Intensity)]
+    #[arg(long, value_enum, default_value_t = Options::default().fitness_from)]
     pub fitness_from: FitnessFrom,
     /// Read the samples best effort instead of reliable (for a simulator in the same
     /// process; across processes early samples would be lost).
@@ -75,200 +87,140 @@ pub struct Args {
     pub best_effort_inputs: bool,
 }
 
-/// The part of the experiment's configuration file an adapter node reads.
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(default)]
-pub struct AdapterFileConfig {
-    pub seed: Option<u64>,
-    pub evaluation_s: Option<f64>,
-    pub neighbourhood: Option<Neighbourhood>,
-    pub pso: PsoParams,
-    pub param_ranges: ParamRanges,
-    pub world: WorldPart,
-    #[serde(flatten)]
-    pub ignored: BTreeMap<String, toml::Value>,
-}
-
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(default)]
-pub struct WorldPart {
-    pub robots: Option<usize>,
-    pub control_step_s: Option<f64>,
-    pub emission: EmissionPart,
-    #[serde(flatten)]
-    pub ignored: BTreeMap<String, toml::Value>,
-}
-
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(default)]
-pub struct EmissionPart {
-    pub max_intensity: Option<f64>,
-    #[serde(flatten)]
-    pub ignored: BTreeMap<String, toml::Value>,
-}
-
-impl AdapterFileConfig {
-    pub fn load(path: &Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
-    }
-}
-
-/// Everything one adapter node needs, checked.
-#[derive(Debug, Clone)]
-pub struct Settings {
-    pub setup: AdapterSetup,
-    /// e.g. `/epuck_7`.
-    pub namespace: String,
-    /// Master seed (the particle's stream is `seeds::derive(seed, Particle, robot_id)`).
-    pub seed: u64,
-    pub domain_id: u16,
-    pub fitness_from: FitnessFrom,
-    pub best_effort_inputs: bool,
-}
-
-impl Settings {
-    pub fn resolve(
-        args: &Args,
-        file: &AdapterFileConfig,
-        ros_domain_id: Option<&str>,
-    ) -> Result<Self, String> {
-        let defaults = AdapterConfig::default();
-        let swarm_size = args
-            .robots
-            .or(file.world.robots)
-            .ok_or("the swarm size is needed: --robots N, or world.robots in the --config file")?;
-        let setup = AdapterSetup {
-            robot_id: args.robot.robot_id,
-            swarm_size,
-            neighbourhood: args
-                .neighbourhood
-                .or(file.neighbourhood)
-                .unwrap_or_default(),
-            pso: file.pso.clone(),
-            ranges: file.param_ranges,
-            evaluation_s: args
-                .evaluation_s
-                .or(file.evaluation_s)
-                .unwrap_or(defaults.evaluation_s),
-            sample_period_s: file
-                .world
-                .control_step_s
-                .unwrap_or(ControllerConfig::default().control_step_s),
-            max_intensity: file
-                .world
-                .emission
-                .max_intensity
-                .unwrap_or(defaults.max_intensity),
-            neighbour_timeout_s: args
-                .neighbour_timeout_s
-                .unwrap_or(defaults.neighbour_timeout_s),
-        };
-        setup.validate()?;
-        Ok(Self {
-            namespace: args.robot.namespace()?,
-            setup,
-            seed: args.seed.or(file.seed).unwrap_or(1),
-            domain_id: naming::domain_id_from(ros_domain_id)?,
-            fitness_from: args.fitness_from,
-            best_effort_inputs: args.best_effort_inputs,
+impl Args {
+    /// The flags' [`Options`], checked.
+    pub fn options(&self) -> Result<Options, String> {
+        Ok(Options {
+            namespace_prefix: naming::normalise_prefix(&self.robot.namespace_prefix)?,
+            neighbour_timeout_s: self.neighbour_timeout_s,
+            fitness_from: self.fitness_from,
+            best_effort_inputs: self.best_effort_inputs,
         })
     }
 }
 
+/// Everything one adapter node needs, checked.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Settings {
+    /// The experiment's PSO for this robot's particle.
+    pub setup: AdapterSetup,
+    /// e.g. `/epuck_7`.
+    pub namespace: String,
+    /// The experiment's master seed (the particle's stream is `seeds::derive(seed,
+    /// Particle, robot_id)`, as in the in-process run).
+    pub seed: u64,
+    pub options: Options,
+    pub domain_id: u16,
+}
+
 impl Settings {
-    /// Apply what `ros2 launch` / `ros2 run` passed: the namespace (`__ns`). The node has no
-    /// ROS parameters (its settings are flags and the configuration file); any parameter
-    /// but `use_sim_time` is an error rather than silently ignored.
-    pub fn with_ros_args(
-        mut self,
-        ros: &epuck_interfaces::ros_args::RosArgs,
+    /// Robot `robot_id`'s adapter in `experiment` (validated).
+    pub fn for_robot(
+        experiment: &ExperimentConfig,
+        robot_id: usize,
+        options: Options,
+        domain_id: u16,
     ) -> Result<Self, String> {
+        experiment.validate().map_err(|e| e.to_string())?;
+        let setup = AdapterSetup::for_robot(experiment, robot_id, options.neighbour_timeout_s);
+        setup.validate()?;
+        Ok(Self {
+            namespace: naming::robot_namespace(&options.namespace_prefix, robot_id),
+            setup,
+            seed: experiment.seed,
+            options,
+            domain_id,
+        })
+    }
+
+    /// The binary's settings: the flags, the experiment they name, `ROS_DOMAIN_ID`, and
+    /// what `ros2 launch` / `ros2 run` passed: the namespace (`__ns`). The node has no ROS
+    /// parameters (its settings are flags and the configuration file); any parameter but
+    /// `use_sim_time` is an error rather than silently ignored.
+    pub fn from_args(
+        args: &Args,
+        ros: &RosArgs,
+        ros_domain_id: Option<&str>,
+    ) -> Result<Self, String> {
+        let experiment = args.experiment.load().map_err(|e| e.to_string())?;
+        let mut s = Self::for_robot(
+            &experiment,
+            args.robot.robot_id,
+            args.options()?,
+            naming::domain_id_from(ros_domain_id)?,
+        )?;
         ros.check_node_name(NODE_NAME)?;
-        self.namespace = ros.namespace_or(&self.namespace);
-        for (name, _) in ros.parameters(&self.namespace, NODE_NAME)? {
+        s.namespace = ros.namespace_or(&s.namespace);
+        for (name, _) in ros.parameters(&s.namespace, NODE_NAME)? {
             if name != "use_sim_time" {
                 return Err(format!(
                     "pso_adapter_node has no ROS parameter {name:?}: use its flags or --config"
                 ));
             }
         }
-        Ok(self)
+        Ok(s)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Neighbourhood;
 
-    fn resolve(argv: &[&str], file: &str) -> Result<Settings, String> {
+    fn settings(argv: &[&str]) -> Result<Settings, String> {
         let mut all = vec!["pso_adapter_node"];
         all.extend_from_slice(argv);
         let a = Args::try_parse_from(all).map_err(|e| e.to_string())?;
-        let f: AdapterFileConfig = toml::from_str(file).map_err(|e| e.to_string())?;
-        Settings::resolve(&a, &f, None)
+        Settings::from_args(&a, &RosArgs::default(), None)
     }
 
     #[test]
     fn flags_and_file_and_bad_values() {
-        let s = resolve(&["--robot-id", "7", "--robots", "50"], "").unwrap();
+        let s = settings(&["--robot-id", "7"]).unwrap();
         assert_eq!(s.namespace, "/epuck_7");
+        assert_eq!(s.setup.swarm_size, 50);
         assert_eq!(s.setup.neighbourhood, Neighbourhood::IBEST);
         assert_eq!(s.setup.evaluation_s, 120.0);
         assert_eq!(s.setup.effective_evaluation_s(), 120.0);
-        let s = resolve(
-            &["--robot-id", "1", "--neighbourhood", "lbest"],
-            "seed = 4\nevaluation_s = 10.0\n[world]\nrobots = 3\ncontrol_step_s = 0.064\n[world.emission]\nmax_intensity = 100.0\n",
+        assert_eq!(s.options, Options::default());
+        let dir = std::env::temp_dir().join(format!("adapter_settings_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("e.toml");
+        std::fs::write(
+            &f,
+            "seed = 4\nevaluation_s = 10.0\n[world]\nrobots = 3\ncontrol_step_s = 0.064\n\
+             [world.emission]\nmax_intensity = 100.0\n",
         )
+        .unwrap();
+        let file = f.to_str().unwrap();
+        let s = settings(&[
+            "--robot-id",
+            "1",
+            "--neighbourhood",
+            "lbest",
+            "--config",
+            file,
+        ])
         .unwrap();
         assert_eq!(s.setup.swarm_size, 3);
         assert_eq!(s.seed, 4);
         assert_eq!(s.setup.max_intensity, 100.0);
+        assert_eq!(s.setup.neighbourhood, Neighbourhood::LBEST);
         assert!((s.setup.effective_evaluation_s() - 156.0 * 0.064).abs() < 1e-12);
         assert!(
-            resolve(&["--robot-id", "1"], "")
-                .unwrap_err()
-                .contains("swarm size")
-        );
-        assert!(
-            resolve(&["--robot-id", "5", "--robots", "5"], "")
+            settings(&["--robot-id", "5", "--robots", "5"])
                 .unwrap_err()
                 .contains("robot id")
         );
+        assert!(settings(&["--robot-id", "0", "--evaluation-s", "nan"]).is_err());
+        assert!(settings(&["--robot-id", "0", "--neighbourhood", "ring:x"]).is_err());
+        assert!(settings(&["--robot-id", "0", "--neighbour-timeout-s", "-1"]).is_err());
+        std::fs::write(&f, "[pso]\nww = 0.5\n").unwrap();
         assert!(
-            resolve(
-                &["--robot-id", "0", "--robots", "5", "--evaluation-s", "nan"],
-                ""
-            )
-            .is_err()
+            settings(&["--robot-id", "0", "--config", file])
+                .unwrap_err()
+                .contains("ww")
         );
-        assert!(
-            resolve(
-                &[
-                    "--robot-id",
-                    "0",
-                    "--robots",
-                    "5",
-                    "--neighbourhood",
-                    "ring:x"
-                ],
-                ""
-            )
-            .is_err()
-        );
-        assert!(
-            resolve(
-                &[
-                    "--robot-id",
-                    "0",
-                    "--robots",
-                    "5",
-                    "--neighbour-timeout-s",
-                    "-1"
-                ],
-                ""
-            )
-            .is_err()
-        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -5,9 +5,11 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-use crate::PsoError;
+use super::ConfigError;
+use crate::paper;
 
-/// Which particles a particle listens to when choosing its neighbourhood best.
+/// Which particles a particle listens to when choosing its neighbourhood best
+/// (`neighbourhood`).
 ///
 /// §2: neighbours are fixed by array index, not by position in the search
 /// space ("ring topology", indices modulo the swarm size). §4.1 compares
@@ -41,9 +43,13 @@ impl Default for Neighbourhood {
 
 impl Neighbourhood {
     /// *lbest* of §4.1: ring with one neighbour on each side.
-    pub const LBEST: Self = Self::Ring { per_side: 1 };
+    pub const LBEST: Self = Self::Ring {
+        per_side: paper::LBEST_PER_SIDE,
+    };
     /// *ibest* of §4.1: ring with five neighbours on each side.
-    pub const IBEST: Self = Self::Ring { per_side: 5 };
+    pub const IBEST: Self = Self::Ring {
+        per_side: paper::IBEST_PER_SIDE,
+    };
     /// *gbest* of §4.1: all particles are neighbours.
     pub const GBEST: Self = Self::Global;
 
@@ -75,7 +81,7 @@ impl Neighbourhood {
     /// itself, without duplicates.
     ///
     /// Order (which matters only for exact fitness ties, see
-    /// [`crate::neighbourhood_best`]): for a ring that does not wrap onto
+    /// `pso_adapter::neighbourhood_best`): for a ring that does not wrap onto
     /// itself, offsets `−per_side, …, −1, 0, +1, …, +per_side` taken modulo
     /// `swarm_size`; when the ring covers everyone
     /// (`2·per_side + 1 >= swarm_size`) and for gbest, `0..swarm_size`.
@@ -107,7 +113,7 @@ impl Neighbourhood {
 
     /// The neighbours of particle `index`, i.e. [`Neighbourhood::members`]
     /// without `index` itself, in the same order. These are the particles
-    /// whose broadcast [`crate::ParticleState`] a robot must listen to.
+    /// whose broadcast `pso_adapter::ParticleState` a robot must listen to.
     ///
     /// # Panics
     /// If `index >= swarm_size`.
@@ -118,19 +124,31 @@ impl Neighbourhood {
     }
 }
 
+impl Neighbourhood {
+    fn invalid_reason(s: &str) -> String {
+        format!(
+            "invalid neighbourhood `{s}`: expected `lbest`, `ibest`, `gbest` or `ring:K` (K = neighbours per side)"
+        )
+    }
+}
+
 impl fmt::Display for Neighbourhood {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
             Self::Global => f.write_str("gbest"),
-            Self::Ring { per_side: 1 } => f.write_str("lbest"),
-            Self::Ring { per_side: 5 } => f.write_str("ibest"),
+            Self::Ring {
+                per_side: paper::LBEST_PER_SIDE,
+            } => f.write_str("lbest"),
+            Self::Ring {
+                per_side: paper::IBEST_PER_SIDE,
+            } => f.write_str("ibest"),
             Self::Ring { per_side } => write!(f, "ring:{per_side}"),
         }
     }
 }
 
 impl TryFrom<String> for Neighbourhood {
-    type Error = PsoError;
+    type Error = ConfigError;
 
     fn try_from(s: String) -> Result<Self, Self::Error> {
         s.parse()
@@ -144,12 +162,12 @@ impl From<Neighbourhood> for String {
 }
 
 impl FromStr for Neighbourhood {
-    type Err = PsoError;
+    type Err = ConfigError;
 
     /// Accepts `lbest`, `ibest`, `gbest` and `ring:K` (K = neighbours per
     /// side, a non-negative integer).
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        let err = || PsoError::InvalidNeighbourhood(s.to_owned());
+        let err = || ConfigError::invalid("neighbourhood", Self::invalid_reason(s));
         match s {
             "lbest" => Ok(Self::LBEST),
             "ibest" => Ok(Self::IBEST),
@@ -253,7 +271,10 @@ mod tests {
             "", "best", "LBEST", "ring", "ring:", "ring:-1", "ring:+2", "ring:x", " gbest",
         ] {
             let e = bad.parse::<Neighbourhood>().unwrap_err();
-            assert_eq!(e, PsoError::InvalidNeighbourhood(bad.to_owned()));
+            assert_eq!(
+                e,
+                ConfigError::invalid("neighbourhood", Neighbourhood::invalid_reason(bad))
+            );
             assert!(e.to_string().contains("ring:K"));
         }
     }

@@ -1,8 +1,9 @@
-//! Algorithm parameters (Pugh & Martinoli §4.1).
+//! The PSO's constants (`[pso]`, Pugh & Martinoli §4.1).
 
 use serde::{Deserialize, Serialize};
 
-use crate::PsoError;
+use super::ConfigError;
+use crate::paper;
 
 /// Parameters of the noise-resistant PSO.
 ///
@@ -44,15 +45,15 @@ pub struct PsoParams {
 impl Default for PsoParams {
     fn default() -> Self {
         Self {
-            dimensions: 4,
-            inertia: 0.6,
-            personal_weight: 2.0,
-            neighbourhood_weight: 2.0,
-            velocity_limit: 0.5,
-            initial_position_min: 0.0,
-            initial_position_max: 1.0,
-            evaluation_min: 0.0,
-            evaluation_max: 1.0,
+            dimensions: paper::PSO_DIMENSIONS,
+            inertia: paper::PSO_INERTIA,
+            personal_weight: paper::PSO_PERSONAL_WEIGHT,
+            neighbourhood_weight: paper::PSO_NEIGHBOURHOOD_WEIGHT,
+            velocity_limit: paper::PSO_VELOCITY_LIMIT,
+            initial_position_min: paper::PSO_UNIT_RANGE[0],
+            initial_position_max: paper::PSO_UNIT_RANGE[1],
+            evaluation_min: paper::PSO_UNIT_RANGE[0],
+            evaluation_max: paper::PSO_UNIT_RANGE[1],
         }
     }
 }
@@ -61,7 +62,7 @@ impl PsoParams {
     /// Checks that the parameters describe a well-defined algorithm:
     /// every float finite, `dimensions >= 1`, `velocity_limit > 0`, and
     /// `min <= max` for both the initial and the evaluation range.
-    pub fn validate(&self) -> Result<(), PsoError> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         let floats = [
             ("inertia", self.inertia),
             ("personal_weight", self.personal_weight),
@@ -74,35 +75,32 @@ impl PsoParams {
         ];
         for (name, value) in floats {
             if !value.is_finite() {
-                return Err(PsoError::InvalidParameter {
-                    name,
-                    reason: "must be finite",
-                });
+                return Err(ConfigError::invalid(
+                    format!("pso.{name}"),
+                    "must be finite",
+                ));
             }
         }
         if self.dimensions == 0 {
-            return Err(PsoError::InvalidParameter {
-                name: "dimensions",
-                reason: "must be at least 1",
-            });
+            return Err(ConfigError::invalid("pso.dimensions", "must be at least 1"));
         }
         if self.velocity_limit <= 0.0 {
-            return Err(PsoError::InvalidParameter {
-                name: "velocity_limit",
-                reason: "must be positive",
-            });
+            return Err(ConfigError::invalid(
+                "pso.velocity_limit",
+                "must be positive",
+            ));
         }
         if self.initial_position_min > self.initial_position_max {
-            return Err(PsoError::InvalidParameter {
-                name: "initial_position_min",
-                reason: "must not exceed initial_position_max",
-            });
+            return Err(ConfigError::invalid(
+                "pso.initial_position_min",
+                "must not exceed initial_position_max",
+            ));
         }
         if self.evaluation_min > self.evaluation_max {
-            return Err(PsoError::InvalidParameter {
-                name: "evaluation_min",
-                reason: "must not exceed evaluation_max",
-            });
+            return Err(ConfigError::invalid(
+                "pso.evaluation_min",
+                "must not exceed evaluation_max",
+            ));
         }
         Ok(())
     }
@@ -172,7 +170,7 @@ mod tests {
         ];
         for p in bad {
             assert!(
-                matches!(p.validate(), Err(PsoError::InvalidParameter { .. })),
+                matches!(p.validate(), Err(ConfigError::Invalid { .. })),
                 "{p:?}"
             );
         }

@@ -1,21 +1,13 @@
-//! Fixed (non-evolved) settings of the controller: speeds, control period, obstacle
-//! threshold, sensor layout.
+//! The controller's fixed (non-evolved) settings (`[controller]`): speeds, control period,
+//! obstacle threshold, sensor layout.
 
-use epuck_interfaces::robot::{EpuckGeometry, PROXIMITY_SENSORS};
-use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
-use thiserror::Error;
 
-/// Why a [`ControllerConfig`] was rejected.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum ConfigError {
-    #[error("{name} must be finite and > 0, got {value}")]
-    NotPositive { name: &'static str, value: f64 },
-    #[error("heading_tolerance_rad must be finite and in [0, π), got {0}")]
-    BadTolerance(f64),
-    #[error("{name} must be finite, got {value}")]
-    NotFinite { name: &'static str, value: f64 },
-}
+use serde::{Deserialize, Serialize};
+
+use super::{ConfigError, positive};
+use crate::paper;
+use crate::robot::{EpuckGeometry, PROXIMITY_SENSORS};
 
 /// Controller settings that the paper does not adapt. Every field has a default derived from
 /// [`EpuckGeometry::default`] and the paper's 64 ms sampling period (§4.1).
@@ -61,7 +53,7 @@ impl ControllerConfig {
         Self {
             forward_speed_m_s: geometry.max_linear_speed_m_s(),
             turn_speed_rad_s: geometry.max_angular_speed_rad_s(),
-            control_step_s: 0.064,
+            control_step_s: paper::CONTROL_STEP_S,
             heading_tolerance_rad: 0.02,
             obstacle_threshold: 150.0,
             keep_bearing_on_equal: true,
@@ -71,30 +63,27 @@ impl ControllerConfig {
 
     /// Check values that arrive from outside (file, ROS parameters).
     pub fn validate(&self) -> Result<(), ConfigError> {
-        for (name, value) in [
-            ("forward_speed_m_s", self.forward_speed_m_s),
-            ("turn_speed_rad_s", self.turn_speed_rad_s),
-            ("control_step_s", self.control_step_s),
-        ] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(ConfigError::NotPositive { name, value });
-            }
-        }
+        positive("controller.forward_speed_m_s", self.forward_speed_m_s)?;
+        positive("controller.turn_speed_rad_s", self.turn_speed_rad_s)?;
+        positive("controller.control_step_s", self.control_step_s)?;
         let tol = self.heading_tolerance_rad;
         if !(tol.is_finite() && (0.0..PI).contains(&tol)) {
-            return Err(ConfigError::BadTolerance(tol));
+            return Err(ConfigError::invalid(
+                "controller.heading_tolerance_rad",
+                format!("must be finite and in [0, π), got {tol}"),
+            ));
         }
         if !self.obstacle_threshold.is_finite() {
-            return Err(ConfigError::NotFinite {
-                name: "obstacle_threshold",
-                value: self.obstacle_threshold,
-            });
+            return Err(ConfigError::invalid(
+                "controller.obstacle_threshold",
+                format!("must be finite, got {}", self.obstacle_threshold),
+            ));
         }
-        if let Some(&value) = self.proximity_angles_rad.iter().find(|a| !a.is_finite()) {
-            return Err(ConfigError::NotFinite {
-                name: "proximity_angles_rad",
-                value,
-            });
+        if let Some(value) = self.proximity_angles_rad.iter().find(|a| !a.is_finite()) {
+            return Err(ConfigError::invalid(
+                "controller.proximity_angles_rad",
+                format!("must be finite, got {value}"),
+            ));
         }
         Ok(())
     }
@@ -110,7 +99,7 @@ mod tests {
         c.validate().unwrap();
         assert!((c.forward_speed_m_s - 0.1256).abs() < 1e-9);
         assert!((c.turn_speed_rad_s - 2.0 * 0.1256 / 0.052).abs() < 1e-9);
-        assert_eq!(c.control_step_s, 0.064);
+        assert_eq!(c.control_step_s, paper::CONTROL_STEP_S);
         assert_eq!(
             c.proximity_angles_rad,
             EpuckGeometry::default().proximity_angles_rad
@@ -150,7 +139,7 @@ mod tests {
     fn serde_defaults_and_rejects_unknown() {
         let c: ControllerConfig = serde_json::from_str(r#"{"obstacle_threshold": 300.0}"#).unwrap();
         assert_eq!(c.obstacle_threshold, 300.0);
-        assert_eq!(c.control_step_s, 0.064);
+        assert_eq!(c.control_step_s, paper::CONTROL_STEP_S);
         assert!(serde_json::from_str::<ControllerConfig>(r#"{"speed": 1.0}"#).is_err());
     }
 }

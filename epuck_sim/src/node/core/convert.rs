@@ -7,8 +7,6 @@
 //! `<ns>/base_link` and its IR sensors `<ns>/ps0`..`<ns>/ps7`, with `<ns>` the robot's
 //! namespace without the leading `/` (e.g. `epuck_7/base_link`).
 
-use std::fmt;
-
 use epuck_interfaces::msg::builtin_interfaces::{Duration as RosDuration, Time};
 use epuck_interfaces::msg::epuck::{
     NeighbourReading, Observation, RelativeLocalisation, SwarmStatus,
@@ -21,9 +19,10 @@ use epuck_interfaces::msg::std_msgs::{ColorRGBA, Header};
 use epuck_interfaces::msg::visualization_msgs::{Marker, MarkerArray};
 use epuck_interfaces::robot::{PROXIMITY_SENSORS, VelocityCommand, wrap_angle};
 
+use super::lockstep::TwistError;
 use super::session::Session;
+use crate::ProximityConfig;
 use crate::World;
-use crate::config::ProximityConfig;
 
 /// The shared arena/odometry frame.
 pub const ODOM_FRAME: &str = "odom";
@@ -256,21 +255,6 @@ pub fn swarm_status(session: &Session, real_time_factor: f64) -> SwarmStatus {
     }
 }
 
-/// Why a `cmd_vel` was rejected.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum TwistError {
-    /// `linear.x` or `angular.z` is NaN or infinite.
-    NonFinite,
-}
-
-impl fmt::Display for TwistError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::NonFinite => f.write_str("linear.x or angular.z is not finite"),
-        }
-    }
-}
-
 /// The velocity command of a `cmd_vel`: `linear.x` and `angular.z`, as the e-puck driver
 /// reads them (the other components cannot be driven and are ignored). Non-finite values
 /// are rejected; finite ones beyond the wheels' limits are saturated by the world
@@ -354,8 +338,8 @@ pub fn markers(world: &World) -> MarkerArray {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::BetweenEvaluations;
     use crate::WorldConfig;
-    use crate::node::config::BetweenEvaluations;
     use crate::{Scenario, Target};
     use epuck_interfaces::robot::{NeighbourSensor, Pose2};
 
@@ -523,7 +507,7 @@ mod tests {
 
     #[test]
     fn swarm_status_reports_the_session() {
-        let mut s = Session::with_parts(
+        let mut s = Session::new(
             WorldConfig {
                 robots: 1,
                 ..WorldConfig::default()

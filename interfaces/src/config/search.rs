@@ -5,9 +5,11 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use thiserror::Error;
 
+use crate::paper;
+
 /// Number of free parameters of the search algorithm (§3: `STEP_SIZE`, `RL_RANGE`,
 /// `CW_LIMIT`, `CCW_LIMIT`), i.e. the dimension of the PSO search space.
-pub const PARAM_COUNT: usize = 4;
+pub const PARAM_COUNT: usize = crate::paper::PSO_DIMENSIONS;
 
 /// Names of the parameters, in the order used by [`ParamRanges::scale`] and
 /// [`ParamRanges::normalise`] (the paper's order).
@@ -123,10 +125,10 @@ impl Default for ParamRanges {
     /// §4.1: "[0.1, 1.0], [0.0, 3.9], [0, π], and [0, π], respectively".
     fn default() -> Self {
         Self {
-            step_size_m: [0.1, 1.0],
-            rl_range_m: [0.0, 3.9],
-            cw_limit_rad: [0.0, PI],
-            ccw_limit_rad: [0.0, PI],
+            step_size_m: paper::STEP_SIZE_RANGE_M,
+            rl_range_m: paper::RL_RANGE_RANGE_M,
+            cw_limit_rad: paper::TURN_LIMIT_RANGE_RAD,
+            ccw_limit_rad: paper::TURN_LIMIT_RANGE_RAD,
         }
     }
 }

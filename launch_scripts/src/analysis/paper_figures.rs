@@ -1,68 +1,15 @@
-//! Writing the analyses: raw per-run rows, aggregated tables, figures and `REPORT.md`.
-//! Every file is written atomically; none holds wall times, so the output of a grid is
-//! byte-identical however it was run (threads, shards, interruptions).
+//! The paper's figures from an aggregate: Fig. 2a/2b (curves, static), Fig. 3 (final
+//! average vs best found, static), Fig. 4a/4b (curves, non-static, the later phase in a
+//! panel of its own) and a final-vs-best chart for the non-static scenario; other scenarios
+//! get descriptive names.
 
-use std::fmt::Write as _;
-use std::io::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::{Context, Result};
-use serde::Serialize;
 
 use super::aggregate::{Aggregate, CurveRow, Evaluations, FinalRow};
-use super::grid::{GridSpec, Job, RunRecord};
-use super::plots::{BarChart, BarSeries, LineChart, Series, bar_chart, line_chart};
-use super::report;
-use crate::experiment::record::write_atomic;
-
-fn csv_bytes<T: Serialize>(rows: impl IntoIterator<Item = T>) -> Result<Vec<u8>> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for row in rows {
-        w.serialize(row)?;
-    }
-    w.into_inner().context("finishing CSV")
-}
-
-/// `runs.csv`: every iteration of every run, the run's columns (`scenario`,
-/// `neighbourhood`, `run`, `seed`) before the [`crate::experiment::IterationRow`] columns of `iterations.csv`.
-/// (The csv crate cannot flatten structs; prefixing lines is safe because scenario names
-/// are restricted to `[A-Za-z0-9_-]` and every other field is a number or a
-/// neighbourhood name without commas.)
-fn raw_csv(records: &[(Job, RunRecord)]) -> Result<Vec<u8>> {
-    let mut out = Vec::new();
-    for (k, (_, r)) in records.iter().enumerate() {
-        let body = String::from_utf8(csv_bytes(&r.iterations)?).context("CSV is UTF-8")?;
-        let mut lines = body.lines();
-        let header = lines.next().unwrap_or_default();
-        if k == 0 {
-            writeln!(out, "scenario,neighbourhood,run,seed,{header}")?;
-        }
-        for line in lines {
-            writeln!(
-                out,
-                "{},{},{},{},{line}",
-                r.scenario, r.neighbourhood, r.run, r.seed
-            )?;
-        }
-    }
-    Ok(out)
-}
-
-/// A row of `best_found.csv`: the §4.2 selection of one run.
-#[derive(Serialize)]
-struct BestFoundRow<'a> {
-    scenario: &'a str,
-    neighbourhood: String,
-    run: usize,
-    particle: usize,
-    step_size_m: f64,
-    rl_range_m: f64,
-    cw_limit_rad: f64,
-    ccw_limit_rad: f64,
-    best_reevaluation_mean: f64,
-    individual_fitness: f64,
-    group_fitness_mean: f64,
-}
+use super::figures::{BarChart, BarSeries, LineChart, Series, bar_chart, line_chart};
+use crate::reproduction::grid::GridSpec;
 
 /// The file stems of a scenario's three figures: the paper's numbers for its two
 /// scenarios, descriptive names for any other.
@@ -113,7 +60,12 @@ pub fn figure_list(spec: &GridSpec) -> Vec<(String, String)> {
     out
 }
 
-fn draw_figures(dir: &Path, spec: &GridSpec, agg: &Aggregate, curve: Evaluations) -> Result<()> {
+pub fn draw_figures(
+    dir: &Path,
+    spec: &GridSpec,
+    agg: &Aggregate,
+    curve: Evaluations,
+) -> Result<()> {
     let figures = dir.join("figures");
     std::fs::create_dir_all(&figures).with_context(|| format!("creating {}", figures.display()))?;
     for s in &spec.scenarios {
@@ -226,69 +178,5 @@ fn draw_figures(dir: &Path, spec: &GridSpec, agg: &Aggregate, curve: Evaluations
         )
         .with_context(|| format!("drawing {fin_stem}"))?;
     }
-    Ok(())
-}
-
-/// Every output file of an aggregation, relative to the output directory.
-pub fn output_files(spec: &GridSpec) -> Vec<PathBuf> {
-    let mut files: Vec<PathBuf> = [
-        "runs.csv",
-        "best_found.csv",
-        "curves.csv",
-        "final.csv",
-        "significance.csv",
-        "REPORT.md",
-    ]
-    .iter()
-    .map(PathBuf::from)
-    .collect();
-    for (stem, _) in figure_list(spec) {
-        for ext in ["png", "svg"] {
-            files.push(Path::new("figures").join(format!("{stem}.{ext}")));
-        }
-    }
-    files
-}
-
-/// Write all analyses of a complete grid into `dir`.
-pub fn write_outputs(
-    dir: &Path,
-    spec: &GridSpec,
-    records: &[(Job, RunRecord)],
-    agg: &Aggregate,
-    curve: Evaluations,
-) -> Result<()> {
-    write_atomic(&dir.join("runs.csv"), &raw_csv(records)?)?;
-    let best = records.iter().map(|(_, r)| {
-        let b = &r.best_found;
-        BestFoundRow {
-            scenario: &r.scenario,
-            neighbourhood: r.neighbourhood.to_string(),
-            run: r.run,
-            particle: b.particle,
-            step_size_m: b.params.step_size_m,
-            rl_range_m: b.params.rl_range_m,
-            cw_limit_rad: b.params.cw_limit_rad,
-            ccw_limit_rad: b.params.ccw_limit_rad,
-            best_reevaluation_mean: b
-                .reevaluation_means
-                .get(b.particle)
-                .copied()
-                .unwrap_or(f64::NAN),
-            individual_fitness: b.individual_fitness,
-            group_fitness_mean: b.group_fitness_mean(),
-        }
-    });
-    write_atomic(&dir.join("best_found.csv"), &csv_bytes(best)?)?;
-    write_atomic(&dir.join("curves.csv"), &csv_bytes(&agg.curves)?)?;
-    write_atomic(&dir.join("final.csv"), &csv_bytes(&agg.final_rows)?)?;
-    write_atomic(
-        &dir.join("significance.csv"),
-        &csv_bytes(&agg.significance)?,
-    )?;
-    draw_figures(dir, spec, agg, curve)?;
-    let mut md = report::render(spec, agg, curve);
-    let _ = writeln!(md);
-    write_atomic(&dir.join("REPORT.md"), md.as_bytes())?;
     Ok(())
 }

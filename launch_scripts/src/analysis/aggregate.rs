@@ -5,13 +5,14 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::grid::{GridSpec, Job, RunRecord};
-use super::significance::{Anova, TTest, one_way_anova, welch_t_test};
+use super::statistics::{Anova, TTest, one_way_anova, welch_t_test};
 use crate::experiment::IterationRow;
 use crate::experiment::stats::mean_and_sem;
+use crate::reproduction::grid::{GridSpec, Job};
+use crate::reproduction::runs::RunRecord;
 
 /// §4.2: "the average group fitness over the last five adaptation iterations".
-pub const FINAL_WINDOW: usize = 5;
+pub const FINAL_WINDOW: usize = epuck_interfaces::paper::FINAL_WINDOW;
 
 /// Which of an iteration's two evaluations a value comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

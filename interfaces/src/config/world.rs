@@ -1,10 +1,12 @@
-//! Configuration of the world. Every number the paper (§4.1) or the Webots e-puck model gives
-//! is a default here, and nowhere else.
+//! The world's part of the experiment (`[world]`): arena, robots, sensors, emission model.
+//! The paper's numbers (§4.1) come from [`crate::paper`], the e-puck's from the Webots model
+//! ([`EpuckGeometry`] and the IR table below).
 
-use epuck_interfaces::robot::EpuckGeometry;
 use serde::{Deserialize, Serialize};
 
-use crate::SimError;
+use super::{ConfigError, non_negative, positive};
+use crate::paper;
+use crate::robot::EpuckGeometry;
 
 /// The whole world: arena, robots, sensors, emission model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -28,9 +30,9 @@ impl Default for WorldConfig {
     fn default() -> Self {
         Self {
             arena: ArenaConfig::default(),
-            robots: 50,
+            robots: paper::ROBOTS,
             geometry: EpuckGeometry::default(),
-            control_step_s: 0.064,
+            control_step_s: paper::CONTROL_STEP_S,
             emission: EmissionConfig::default(),
             proximity: ProximityConfig::default(),
             range_and_bearing: RangeAndBearingConfig::default(),
@@ -52,8 +54,8 @@ pub struct ArenaConfig {
 impl Default for ArenaConfig {
     fn default() -> Self {
         Self {
-            width_m: 4.0,
-            height_m: 4.0,
+            width_m: paper::ARENA_SIDE_M,
+            height_m: paper::ARENA_SIDE_M,
         }
     }
 }
@@ -74,9 +76,9 @@ pub struct EmissionConfig {
 impl Default for EmissionConfig {
     fn default() -> Self {
         Self {
-            noise_sigma: 10.0,
-            max_intensity: 255.0,
-            found_radius_m: 0.10,
+            noise_sigma: paper::NOISE_SIGMA,
+            max_intensity: paper::MAX_INTENSITY,
+            found_radius_m: paper::FOUND_RADIUS_M,
         }
     }
 }
@@ -153,7 +155,9 @@ pub struct RangeAndBearingConfig {
 
 impl Default for RangeAndBearingConfig {
     fn default() -> Self {
-        Self { range_m: 3.9 }
+        Self {
+            range_m: paper::RL_RANGE_RANGE_M[1],
+        }
     }
 }
 
@@ -176,69 +180,65 @@ impl Default for ContactConfig {
     }
 }
 
-fn positive(name: &str, v: f64) -> Result<(), SimError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(SimError::Config(format!(
-            "{name} must be finite and > 0, got {v}"
-        )))
-    }
-}
-
-fn non_negative(name: &str, v: f64) -> Result<(), SimError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(SimError::Config(format!(
-            "{name} must be finite and >= 0, got {v}"
-        )))
-    }
-}
-
 impl WorldConfig {
     /// Reject configurations the world cannot run.
-    pub fn validate(&self) -> Result<(), SimError> {
-        positive("arena.width_m", self.arena.width_m)?;
-        positive("arena.height_m", self.arena.height_m)?;
-        positive("control_step_s", self.control_step_s)?;
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        positive("world.arena.width_m", self.arena.width_m)?;
+        positive("world.arena.height_m", self.arena.height_m)?;
+        positive("world.control_step_s", self.control_step_s)?;
         let g = &self.geometry;
-        positive("geometry.body_radius_m", g.body_radius_m)?;
-        positive("geometry.wheel_radius_m", g.wheel_radius_m)?;
-        positive("geometry.axle_length_m", g.axle_length_m)?;
-        positive("geometry.max_wheel_speed_rad_s", g.max_wheel_speed_rad_s)?;
+        positive("world.geometry.body_radius_m", g.body_radius_m)?;
+        positive("world.geometry.wheel_radius_m", g.wheel_radius_m)?;
+        positive("world.geometry.axle_length_m", g.axle_length_m)?;
+        positive(
+            "world.geometry.max_wheel_speed_rad_s",
+            g.max_wheel_speed_rad_s,
+        )?;
         non_negative(
-            "geometry.proximity_mount_radius_m",
+            "world.geometry.proximity_mount_radius_m",
             g.proximity_mount_radius_m,
         )?;
         if g.proximity_angles_rad.iter().any(|a| !a.is_finite()) {
-            return Err(SimError::Config(
-                "geometry.proximity_angles_rad must be finite".into(),
+            return Err(ConfigError::invalid(
+                "world.geometry.proximity_angles_rad",
+                "must be finite",
             ));
         }
         if 2.0 * g.body_radius_m >= self.arena.width_m.min(self.arena.height_m) {
-            return Err(SimError::Config(
-                "the arena is smaller than one robot".into(),
+            return Err(ConfigError::invalid(
+                "world.arena",
+                "is smaller than one robot",
             ));
         }
-        non_negative("emission.noise_sigma", self.emission.noise_sigma)?;
-        positive("emission.max_intensity", self.emission.max_intensity)?;
-        non_negative("emission.found_radius_m", self.emission.found_radius_m)?;
-        non_negative("range_and_bearing.range_m", self.range_and_bearing.range_m)?;
-        non_negative("contacts.tolerance_m", self.contacts.tolerance_m)?;
-        non_negative("placement_clearance_m", self.placement_clearance_m)?;
+        non_negative("world.emission.noise_sigma", self.emission.noise_sigma)?;
+        positive("world.emission.max_intensity", self.emission.max_intensity)?;
+        non_negative(
+            "world.emission.found_radius_m",
+            self.emission.found_radius_m,
+        )?;
+        non_negative(
+            "world.range_and_bearing.range_m",
+            self.range_and_bearing.range_m,
+        )?;
+        non_negative("world.contacts.tolerance_m", self.contacts.tolerance_m)?;
+        non_negative("world.placement_clearance_m", self.placement_clearance_m)?;
         let table = &self.proximity.response;
         if table.is_empty() {
-            return Err(SimError::Config(
-                "proximity.response needs at least one row".into(),
+            return Err(ConfigError::invalid(
+                "world.proximity.response",
+                "needs at least one row",
             ));
         }
         if table.iter().flatten().any(|v| !v.is_finite()) {
-            return Err(SimError::Config("proximity.response must be finite".into()));
+            return Err(ConfigError::invalid(
+                "world.proximity.response",
+                "must be finite",
+            ));
         }
         if table.windows(2).any(|w| w[1][0] <= w[0][0]) || table[0][0] < 0.0 {
-            return Err(SimError::Config(
-                "proximity.response distances must start >= 0 and increase".into(),
+            return Err(ConfigError::invalid(
+                "world.proximity.response",
+                "distances must start >= 0 and increase",
             ));
         }
         Ok(())

@@ -2,15 +2,16 @@
 //! to, scenario phase switches and (optionally) respawns at evaluation boundaries. No DDS.
 //!
 //! Evaluation `e` covers steps `[e·S, (e+1)·S)` with `S = round(evaluation_s /
-//! control_step_s)`, iteration `k` covers evaluations `[k·E, (k+1)·E)` (E = 2), exactly as
+//! control_step_s)`, iteration `k` covers evaluations `[k·E, (k+1)·E)` (E = 2, §4.1), exactly as
 //! the in-process run counts them. At the first step of an iteration whose scenario phase
 //! differs from the current one the targets are replaced (§5); with `respawn` robots and
 //! targets are placed again at the first step of every evaluation but the first.
 
 use epuck_interfaces::robot::VelocityCommand;
 
-use super::config::{BetweenEvaluations, Settings};
-use crate::{Scenario, SimError, World};
+use epuck_interfaces::config::ConfigError;
+
+use crate::{BetweenEvaluations, Scenario, SimError, World};
 
 /// What changed in the world with one step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -34,18 +35,9 @@ pub struct Session {
 }
 
 impl Session {
-    pub fn new(settings: &Settings) -> Result<Self, SimError> {
-        Self::with_parts(
-            settings.world.clone(),
-            settings.scenario.clone(),
-            settings.seed,
-            settings.steps_per_evaluation,
-            settings.evaluations_per_iteration,
-            settings.between_evaluations,
-        )
-    }
-
-    pub fn with_parts(
+    /// The world of `world` (seeded `seed`) with its first scenario phase, counting
+    /// evaluations of `steps_per_evaluation` steps, `evaluations_per_iteration` per iteration.
+    pub fn new(
         world: crate::WorldConfig,
         scenario: Scenario,
         seed: u64,
@@ -55,9 +47,11 @@ impl Session {
     ) -> Result<Self, SimError> {
         scenario.validate()?;
         if steps_per_evaluation == 0 || evaluations_per_iteration == 0 {
-            return Err(SimError::Config(
-                "an evaluation needs at least one step and an iteration one evaluation".into(),
-            ));
+            return Err(ConfigError::invalid(
+                "evaluation_s",
+                "an evaluation needs at least one step and an iteration one evaluation",
+            )
+            .into());
         }
         let phase = scenario.phase_index_at(0);
         let first = &scenario.phases[phase];
@@ -146,8 +140,7 @@ mod tests {
     fn evaluations_and_iterations_are_counted_in_steps_and_phases_switch() {
         let scenario = Scenario::paper_non_static();
         // 3 steps per evaluation, 2 per iteration: phase 1 begins at iteration 50 = step 300.
-        let mut s =
-            Session::with_parts(small(2), scenario, 4, 3, 2, BetweenEvaluations::Keep).unwrap();
+        let mut s = Session::new(small(2), scenario, 4, 3, 2, BetweenEvaluations::Keep).unwrap();
         let stop = [VelocityCommand::STOP; 2];
         assert_eq!(s.world().targets().len(), 3);
         let mut switched_at = None;
@@ -168,7 +161,7 @@ mod tests {
 
     #[test]
     fn respawn_moves_robots_at_evaluation_boundaries_only() {
-        let mut s = Session::with_parts(
+        let mut s = Session::new(
             small(3),
             Scenario::paper_static(),
             5,
@@ -193,7 +186,7 @@ mod tests {
 
     #[test]
     fn targets_found_in_evaluation_restarts_at_boundaries() {
-        let mut s = Session::with_parts(
+        let mut s = Session::new(
             small(1),
             Scenario::paper_static(),
             6,

@@ -1,11 +1,16 @@
-//! Scenarios as data: which targets the arena holds, from which PSO iteration on.
+//! Scenarios as data: which targets the arena holds, from which PSO iteration on; and what
+//! happens to robots and targets between two evaluations.
 //!
 //! The paper's static case (§4.1) and its non-static case (§5) are two configurations of the
 //! same type, not two code paths.
 
+use std::fmt;
+use std::str::FromStr;
+
 use serde::{Deserialize, Serialize};
 
-use crate::SimError;
+use super::ConfigError;
+use crate::paper;
 
 /// One stretch of an experiment with a fixed set of targets.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -34,8 +39,8 @@ impl Scenario {
             name: "static".into(),
             phases: vec![ScenarioPhase {
                 from_iteration: 0,
-                targets: 3,
-                power: 10.0,
+                targets: paper::STATIC_TARGETS,
+                power: paper::STATIC_POWER,
             }],
         }
     }
@@ -47,38 +52,43 @@ impl Scenario {
             phases: vec![
                 ScenarioPhase {
                     from_iteration: 0,
-                    targets: 3,
-                    power: 3.0,
+                    targets: paper::NON_STATIC_FIRST_TARGETS,
+                    power: paper::NON_STATIC_FIRST_POWER,
                 },
                 ScenarioPhase {
-                    from_iteration: 50,
-                    targets: 10,
-                    power: 10.0,
+                    from_iteration: paper::NON_STATIC_SWITCH_ITERATION,
+                    targets: paper::NON_STATIC_SECOND_TARGETS,
+                    power: paper::NON_STATIC_SECOND_POWER,
                 },
             ],
         }
     }
 
     /// A scenario by its name (`static`, `non-static`).
-    pub fn named(name: &str) -> Result<Self, SimError> {
+    pub fn named(name: &str) -> Result<Self, ConfigError> {
         match name {
             "static" => Ok(Self::paper_static()),
             "non-static" | "nonstatic" | "non_static" => Ok(Self::paper_non_static()),
-            other => Err(SimError::Config(format!(
-                "unknown scenario {other:?}: use \"static\" or \"non-static\", or give phases in a config file"
-            ))),
+            other => Err(ConfigError::invalid(
+                "scenario",
+                format!(
+                    "unknown scenario {other:?}: use \"static\" or \"non-static\", or give phases in a config file"
+                ),
+            )),
         }
     }
 
-    pub fn validate(&self) -> Result<(), SimError> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         let Some(first) = self.phases.first() else {
-            return Err(SimError::Config(
-                "a scenario needs at least one phase".into(),
+            return Err(ConfigError::invalid(
+                "scenario.phases",
+                "a scenario needs at least one phase",
             ));
         };
         if first.from_iteration != 0 {
-            return Err(SimError::Config(
-                "the first scenario phase must start at iteration 0".into(),
+            return Err(ConfigError::invalid(
+                "scenario.phases",
+                "the first phase must start at iteration 0",
             ));
         }
         if self
@@ -86,8 +96,9 @@ impl Scenario {
             .windows(2)
             .any(|w| w[1].from_iteration <= w[0].from_iteration)
         {
-            return Err(SimError::Config(
-                "scenario phases must start at increasing iterations".into(),
+            return Err(ConfigError::invalid(
+                "scenario.phases",
+                "phases must start at increasing iterations",
             ));
         }
         if let Some(p) = self
@@ -95,10 +106,10 @@ impl Scenario {
             .iter()
             .find(|p| !(p.power.is_finite() && p.power >= 0.0))
         {
-            return Err(SimError::Config(format!(
-                "target power must be finite and >= 0, got {}",
-                p.power
-            )));
+            return Err(ConfigError::invalid(
+                "scenario.phases.power",
+                format!("must be finite and >= 0, got {}", p.power),
+            ));
         }
         Ok(())
     }
@@ -114,6 +125,44 @@ impl Scenario {
     /// The phase in force at `iteration`.
     pub fn phase_at(&self, iteration: usize) -> &ScenarioPhase {
         &self.phases[self.phase_index_at(iteration)]
+    }
+}
+
+/// What happens to robots and targets between two evaluations.
+///
+/// The paper (§4.1) does not say. [`Keep`](Self::Keep) is the default: robots evaluate one
+/// after another in the same arena, as they would on real hardware where nobody
+/// repositions fifty e-pucks every two minutes, and targets keep their places (found ones
+/// have already been moved by the world). The world carries it out
+/// (`epuck_sim::World::begin_evaluation`), for the in-process driver and the simulator node
+/// alike.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BetweenEvaluations {
+    /// Robots stay where the last evaluation left them; targets stay.
+    #[default]
+    Keep,
+    /// Robots are placed again at random and all targets are re-placed at random.
+    Respawn,
+}
+
+impl fmt::Display for BetweenEvaluations {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Keep => "keep",
+            Self::Respawn => "respawn",
+        })
+    }
+}
+
+impl FromStr for BetweenEvaluations {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "keep" => Ok(Self::Keep),
+            "respawn" => Ok(Self::Respawn),
+            _ => Err(format!("expected `keep` or `respawn`, got `{s}`")),
+        }
     }
 }
 

@@ -4,8 +4,8 @@
 use std::fmt::Write as _;
 
 use super::aggregate::{Aggregate, CurveRow, Evaluations, FinalRow, SignificanceRow};
-use super::grid::GridSpec;
-use super::output::figure_list;
+use super::paper_figures::figure_list;
+use crate::reproduction::grid::GridSpec;
 
 fn pct(from: f64, to: f64) -> f64 {
     100.0 * (to - from) / from

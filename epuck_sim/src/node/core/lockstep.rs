@@ -15,7 +15,22 @@
 
 use epuck_interfaces::robot::VelocityCommand;
 
-use super::convert::TwistError;
+use std::fmt;
+
+/// Why a `cmd_vel` was rejected.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TwistError {
+    /// `linear.x` or `angular.z` is NaN or infinite.
+    NonFinite,
+}
+
+impl fmt::Display for TwistError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NonFinite => f.write_str("linear.x or angular.z is not finite"),
+        }
+    }
+}
 
 /// What happened to one received command.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,0 +1,445 @@
+//! What the simulator node runs: its flags, the experiment's part it derives (world,
+//! scenario, seed, clock), how it steps ([`Options`]), and the checked [`Settings`], which
+//! `swarm launch` builds as a value from the same configuration.
+
+use std::time::Duration;
+
+use clap::{Parser, ValueEnum};
+use epuck_interfaces::config::ExperimentConfig;
+use epuck_interfaces::config::args::ExperimentArgs;
+use epuck_interfaces::naming;
+use epuck_interfaces::ros_args::RosArgs;
+use serde::Serialize;
+
+use super::core::links::{OutTopic, reader_requirement};
+use crate::{BetweenEvaluations, Scenario, WorldConfig};
+
+/// The simulator's node name (in the root namespace: `/epuck_sim`).
+pub const NODE_NAME: &str = "epuck_sim";
+
+/// Lockstep: wall milliseconds the simulator waits for one step's commands unless told
+/// otherwise (`swarm launch` has the same flag and default).
+pub const DEFAULT_LOCKSTEP_TIMEOUT_MS: u64 = 200;
+
+/// How the node advances the world.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mode {
+    /// Publish step k, wait until every awaited robot has answered with a `cmd_vel` (or the
+    /// lockstep timeout passes), then step. As fast as the controllers allow.
+    Lockstep,
+    /// Step every `control_step_s / rate` wall seconds with the latest commands.
+    Realtime,
+}
+
+/// Lockstep: which command counts as a robot's answer to the current step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AnswersBy {
+    /// A command whose DDS source timestamp is not before this step's publish (an answer
+    /// to the previous step still in flight does not count). Needs the controllers' clocks
+    /// to agree with ours (same machine, or synchronised).
+    SourceTime,
+    /// Any command that arrives while the step waits (for controllers on machines whose
+    /// clocks are not synchronised).
+    Arrival,
+}
+
+/// How long the node runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RunFor {
+    /// The experiment's `iterations` (what `swarm launch` runs).
+    Experiment,
+    /// This many control steps.
+    Steps(u64),
+    /// Until interrupted.
+    Endless,
+}
+
+/// How the node steps and what it writes: everything that is not the experiment. Built
+/// from the flags by the binary, as a value by `swarm launch`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Options {
+    /// Robot `i` lives under `{namespace_prefix}_{i}`, starting with `/`.
+    pub namespace_prefix: String,
+    pub mode: Mode,
+    /// Real-time mode: simulated seconds per wall second.
+    pub rate: f64,
+    /// Lockstep: wall time to wait for a step's commands.
+    pub lockstep_timeout: Duration,
+    /// Lockstep: stop waiting for a robot that missed this many steps in a row.
+    pub give_up_after_steps: u32,
+    pub answers_by: AnswersBy,
+    /// Before step 0, wait until this many robots are connected (at most `start_timeout`).
+    pub wait_for_robots: usize,
+    /// Per-robot topics that must have readers for a robot to count as connected, e.g.
+    /// `observation:2` (two readers); empty: `odom` or `observation`.
+    pub wait_for_readers: Vec<String>,
+    pub start_timeout: Duration,
+    /// After the start wait, this much longer before step 0 (for tools started beside the
+    /// simulator to discover the topics).
+    pub start_delay: Duration,
+    pub run_for: RunFor,
+    /// A progress line on stderr this often (`None`: never).
+    pub progress_every: Option<Duration>,
+    /// Write per-robot topics that have no reader.
+    pub publish_unread: bool,
+    /// Read `cmd_vel` best effort.
+    pub best_effort_commands: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            namespace_prefix: format!("/{}", naming::DEFAULT_PREFIX),
+            mode: Mode::Lockstep,
+            rate: 1.0,
+            lockstep_timeout: Duration::from_millis(DEFAULT_LOCKSTEP_TIMEOUT_MS),
+            give_up_after_steps: 5,
+            answers_by: AnswersBy::SourceTime,
+            wait_for_robots: 0,
+            wait_for_readers: Vec::new(),
+            start_timeout: Duration::from_secs(30),
+            start_delay: Duration::ZERO,
+            run_for: RunFor::Experiment,
+            progress_every: Some(Duration::from_secs(5)),
+            publish_unread: false,
+            best_effort_commands: false,
+        }
+    }
+}
+
+/// Command line of `epuck_sim_node`.
+#[derive(Debug, Clone, Parser)]
+#[command(
+    name = "epuck_sim_node",
+    about = "The e-puck swarm simulator as a ROS 2 node: owns the world and /clock, publishes \
+             per-robot odom, intensity, ps0..ps7, relative_localisation and observation under \
+             /<prefix>_<i> and the TF tree, and subscribes to each robot's cmd_vel.",
+    after_help = "The experiment (world, scenario, seed, evaluation length, iterations) comes \
+                  from --config and the flags that override it, as for `swarm launch`; the \
+                  world's seed is derived from the master seed --seed as the in-process run \
+                  derives it. ROS_DOMAIN_ID is read from the environment (default 0)."
+)]
+pub struct Args {
+    #[command(flatten)]
+    pub experiment: ExperimentArgs,
+    /// Robot `i` lives under the namespace `<prefix>_<i>`; a leading `/` is implied.
+    #[arg(long, default_value = naming::DEFAULT_PREFIX)]
+    pub namespace_prefix: String,
+    #[arg(long, value_enum, default_value_t = Options::default().mode)]
+    pub mode: Mode,
+    /// Real-time mode: simulated seconds per wall second (1.0 = real time).
+    #[arg(long, default_value_t = Options::default().rate)]
+    pub rate: f64,
+    /// Lockstep: wall milliseconds to wait for the commands of one step before stepping
+    /// with the last commands of the late robots.
+    #[arg(long, default_value_t = DEFAULT_LOCKSTEP_TIMEOUT_MS)]
+    pub lockstep_timeout_ms: u64,
+    /// Lockstep: stop waiting for a robot that missed this many steps in a row (its
+    /// controller went away, or it only publishes now and then); its next command brings
+    /// it back.
+    #[arg(long, default_value_t = Options::default().give_up_after_steps)]
+    pub give_up_after_steps: u32,
+    /// Lockstep: what counts as the answer to a step.
+    #[arg(long, value_enum, default_value_t = Options::default().answers_by)]
+    pub answers_by: AnswersBy,
+    /// Before the first step, wait until this many robots are connected (their `cmd_vel`
+    /// has a publisher, or sent a command, and their `odom` a subscriber), at most
+    /// `--start-timeout-s`.
+    #[arg(long, default_value_t = 0)]
+    pub wait_for_robots: usize,
+    /// With `--wait-for-robots`: per-robot topics that must have a reader for a robot to
+    /// count as connected, e.g. `observation,intensity` (a search node and an adapter), or
+    /// `observation:2` (two readers); default: `odom` or `observation`.
+    #[arg(long, value_delimiter = ',', value_name = "TOPICS")]
+    pub wait_for_readers: Vec<String>,
+    /// Longest wait for `--wait-for-robots`, in wall seconds.
+    #[arg(long, default_value_t = Options::default().start_timeout.as_secs_f64())]
+    pub start_timeout_s: f64,
+    /// After the start wait, wait this many wall seconds more before the first step (for
+    /// tools started beside the simulator to discover the topics).
+    #[arg(long, default_value_t = 0.0)]
+    pub start_after_s: f64,
+    /// Stop after this many steps (default: after the experiment's iterations).
+    #[arg(long, conflicts_with = "endless")]
+    pub steps: Option<u64>,
+    /// Run until interrupted instead of stopping after the experiment's iterations.
+    #[arg(long)]
+    pub endless: bool,
+    /// Print a progress line to stderr every this many wall seconds (0: never).
+    #[arg(long, default_value_t = 5.0)]
+    pub progress_s: f64,
+    /// Print the run summary as one JSON line on stdout at exit.
+    #[arg(long)]
+    pub summary_json: bool,
+    /// Write every per-robot topic each step even when discovery shows no reader for it
+    /// (by default a topic is written only while it has one: 50 robots have 600 topics).
+    #[arg(long)]
+    pub publish_unread: bool,
+    /// Read `cmd_vel` best effort (matches best-effort publishers too, sends no
+    /// acknowledgements); default reliable, as rclpy and the e-puck driver publish.
+    #[arg(long)]
+    pub best_effort_commands: bool,
+}
+
+/// At most a year: longer waits are surely mistakes, and `Instant + Duration` must not
+/// overflow.
+const LONGEST: Duration = Duration::from_secs(366 * 86_400);
+
+/// `v` seconds as a duration from 0 to a year, or an error naming `flag`.
+fn seconds(flag: &str, v: f64) -> Result<Duration, String> {
+    Duration::try_from_secs_f64(v)
+        .ok()
+        .filter(|d| *d <= LONGEST)
+        .ok_or_else(|| format!("{flag} must be a duration from 0 s to a year, got {v}"))
+}
+
+impl Args {
+    /// The flags' [`Options`], checked.
+    pub fn options(&self) -> Result<Options, String> {
+        if !(1..=3_600_000).contains(&self.lockstep_timeout_ms) {
+            return Err("--lockstep-timeout-ms must be from 1 to 3600000 (an hour)".into());
+        }
+        let progress = seconds("--progress-s", self.progress_s)?;
+        Ok(Options {
+            namespace_prefix: naming::normalise_prefix(&self.namespace_prefix)?,
+            mode: self.mode,
+            rate: self.rate,
+            lockstep_timeout: Duration::from_millis(self.lockstep_timeout_ms),
+            give_up_after_steps: self.give_up_after_steps,
+            answers_by: self.answers_by,
+            wait_for_robots: self.wait_for_robots,
+            wait_for_readers: self.wait_for_readers.clone(),
+            start_timeout: seconds("--start-timeout-s", self.start_timeout_s)?,
+            start_delay: seconds("--start-after-s", self.start_after_s)?,
+            run_for: match (self.steps, self.endless) {
+                (Some(n), _) => RunFor::Steps(n),
+                (None, true) => RunFor::Endless,
+                (None, false) => RunFor::Experiment,
+            },
+            progress_every: (!progress.is_zero()).then_some(progress),
+            publish_unread: self.publish_unread,
+            best_effort_commands: self.best_effort_commands,
+        })
+    }
+}
+
+/// Everything the node needs, checked.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Settings {
+    /// The experiment's world (`world.robots` robots).
+    pub world: WorldConfig,
+    pub scenario: Scenario,
+    /// The world's seed, derived from the master seed ([`ExperimentConfig::world_seed`]).
+    pub world_seed: u64,
+    /// Control steps per evaluation (as the in-process run rounds them).
+    pub steps_per_evaluation: u64,
+    pub between_evaluations: BetweenEvaluations,
+    /// Stop after this many steps (`None`: when interrupted).
+    pub steps: Option<u64>,
+    pub options: Options,
+    /// Real-time mode: wall time per step, `control_step_s / rate`.
+    pub realtime_period: Duration,
+    pub domain_id: u16,
+}
+
+impl Settings {
+    /// The simulator for `experiment` (validated), stepping as `options` say, on DDS domain
+    /// `domain_id`.
+    pub fn new(
+        experiment: &ExperimentConfig,
+        options: Options,
+        domain_id: u16,
+    ) -> Result<Self, String> {
+        experiment.validate().map_err(|e| e.to_string())?;
+        let o = &options;
+        if !(o.rate.is_finite() && o.rate > 0.0) {
+            return Err(format!("--rate must be finite and > 0, got {}", o.rate));
+        }
+        if o.give_up_after_steps == 0 {
+            return Err("--give-up-after-steps must be at least 1".into());
+        }
+        let robots = experiment.world.robots;
+        if o.wait_for_robots > robots {
+            return Err(format!(
+                "--wait-for-robots {} exceeds the {robots} robots",
+                o.wait_for_robots
+            ));
+        }
+        if let Some(bad) = o
+            .wait_for_readers
+            .iter()
+            .find(|t| reader_requirement(t).is_none_or(|(name, _)| OutTopic::named(name).is_none()))
+        {
+            return Err(format!(
+                "--wait-for-readers: {bad:?} is not a per-robot topic of the simulator ({})",
+                OutTopic::all()
+                    .map(OutTopic::base_name)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+        }
+        let realtime_period = seconds(
+            "control_step_s / --rate",
+            experiment.world.control_step_s / o.rate,
+        )?;
+        let steps = match o.run_for {
+            RunFor::Experiment => Some(
+                (experiment.iterations as u64)
+                    .checked_mul(experiment.steps_per_iteration())
+                    .ok_or("the experiment's iterations are too many steps")?,
+            ),
+            RunFor::Steps(n) => Some(n),
+            RunFor::Endless => None,
+        };
+        Ok(Self {
+            world: experiment.world.clone(),
+            scenario: experiment.scenario.clone(),
+            world_seed: experiment.world_seed(),
+            steps_per_evaluation: experiment.steps_per_evaluation(),
+            between_evaluations: experiment.between_evaluations,
+            steps,
+            options,
+            realtime_period,
+            domain_id,
+        })
+    }
+
+    /// The binary's settings: the flags, the experiment they name, `ROS_DOMAIN_ID`, and
+    /// what `--ros-args` may say to the simulator (it is `/epuck_sim` in the root namespace
+    /// and has no ROS parameters but `use_sim_time`).
+    pub fn from_args(
+        args: &Args,
+        ros: &RosArgs,
+        ros_domain_id: Option<&str>,
+    ) -> Result<Self, String> {
+        ros.check_node_name(NODE_NAME)?;
+        if ros
+            .namespace
+            .as_deref()
+            .is_some_and(|n| !n.trim_matches('/').is_empty())
+        {
+            return Err("the simulator runs in the root namespace (robots are \
+                        /<prefix>_<i>: --namespace-prefix)"
+                .into());
+        }
+        for (name, _) in ros.parameters("/", NODE_NAME)? {
+            if name != "use_sim_time" {
+                return Err(format!(
+                    "epuck_sim_node has no ROS parameter {name:?}: use its flags or --config"
+                ));
+            }
+        }
+        let experiment = args.experiment.load().map_err(|e| e.to_string())?;
+        Self::new(
+            &experiment,
+            args.options()?,
+            naming::domain_id_from(ros_domain_id)?,
+        )
+    }
+
+    pub fn robots(&self) -> usize {
+        self.world.robots
+    }
+
+    /// Namespace of robot `i`, e.g. `/epuck_7`.
+    pub fn namespace(&self, i: usize) -> String {
+        naming::robot_namespace(&self.options.namespace_prefix, i)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use epuck_interfaces::paper;
+
+    fn settings(extra: &[&str]) -> Result<Settings, String> {
+        let args =
+            Args::try_parse_from(std::iter::once("epuck_sim_node").chain(extra.iter().copied()))
+                .map_err(|e| e.to_string())?;
+        Settings::from_args(&args, &RosArgs::default(), None)
+    }
+
+    #[test]
+    fn defaults_are_the_papers() {
+        let s = settings(&[]).unwrap();
+        let e = ExperimentConfig::default();
+        assert_eq!(s.robots(), paper::ROBOTS);
+        assert_eq!(s.steps_per_evaluation, 1875);
+        assert_eq!(s.scenario, Scenario::paper_static());
+        assert_eq!(s.world_seed, e.world_seed());
+        assert_eq!(s.steps, Some(100 * 2 * 1875));
+        assert_eq!(s.options, Options::default());
+        assert_eq!(s.namespace(7), "/epuck_7");
+        assert_eq!(s.domain_id, 0);
+        assert_eq!(Settings::new(&e, Options::default(), 0).unwrap(), s);
+    }
+
+    #[test]
+    fn flags_override_the_experiment_and_say_how_long() {
+        let s = settings(&["--robots", "5", "--seed", "9", "--scenario", "non-static"]).unwrap();
+        assert_eq!(s.robots(), 5);
+        assert_eq!(
+            s.world_seed,
+            ExperimentConfig {
+                seed: 9,
+                ..ExperimentConfig::default()
+            }
+            .world_seed()
+        );
+        assert_eq!(s.scenario, Scenario::paper_non_static());
+        assert_eq!(settings(&["--steps", "75"]).unwrap().steps, Some(75));
+        assert_eq!(settings(&["--endless"]).unwrap().steps, None);
+        assert_eq!(
+            settings(&["--iterations", "3", "--evaluation-s", "60"])
+                .unwrap()
+                .steps,
+            Some(3 * 2 * 938) // 60 / 0.064 = 937.5, rounded
+        );
+    }
+
+    #[test]
+    fn bad_values_are_rejected_with_their_name() {
+        let bad = |a: &[&str]| settings(a).unwrap_err();
+        assert!(bad(&["--rate", "0"]).contains("--rate"));
+        assert!(bad(&["--rate", "NaN"]).contains("--rate"));
+        assert!(bad(&["--rate", "1e-300"]).contains("--rate"));
+        assert!(bad(&["--robots", "0"]).contains("world.robots"));
+        assert!(bad(&["--wait-for-robots", "51"]).contains("--wait-for-robots"));
+        assert!(bad(&["--wait-for-readers", "odometry"]).contains("--wait-for-readers"));
+        assert!(bad(&["--lockstep-timeout-ms", "0"]).contains("timeout"));
+        assert!(bad(&["--lockstep-timeout-ms", "18446744073709551615"]).contains("timeout"));
+        assert!(bad(&["--give-up-after-steps", "0"]).contains("give-up"));
+        assert!(bad(&["--start-timeout-s", "1e300"]).contains("--start-timeout-s"));
+        assert!(bad(&["--progress-s=-1"]).contains("--progress-s"));
+        assert!(bad(&["--namespace-prefix", "9lives"]).contains("namespace"));
+        assert!(bad(&["--scenario", "wobbly"]).contains("scenario"));
+        assert!(bad(&["--evaluation-s", "0"]).contains("evaluation_s"));
+        let args = Args::try_parse_from(["x"]).unwrap();
+        assert!(
+            Settings::from_args(&args, &RosArgs::default(), Some("300"))
+                .unwrap_err()
+                .contains("ROS_DOMAIN_ID")
+        );
+        let (_, ros) = epuck_interfaces::ros_args::split(
+            ["x", "--ros-args", "-p", "gain:=1"].map(std::ffi::OsString::from),
+        )
+        .unwrap();
+        assert!(
+            Settings::from_args(&args, &ros, None)
+                .unwrap_err()
+                .contains("gain")
+        );
+        let (_, ros) = epuck_interfaces::ros_args::split(
+            ["x", "--ros-args", "-r", "__ns:=/lab"].map(std::ffi::OsString::from),
+        )
+        .unwrap();
+        assert!(
+            Settings::from_args(&args, &ros, None)
+                .unwrap_err()
+                .contains("root namespace")
+        );
+    }
+}

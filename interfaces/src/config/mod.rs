@@ -1,0 +1,331 @@
+//! The experiment's configuration: one type, [`ExperimentConfig`], for the one file every
+//! program of the project reads (`swarm config` prints it with its defaults; `swarm
+//! adapt|launch|reproduce --config` and every node binary's `--config` read it). Each part
+//! of the system derives what it needs from it (the simulator node its world and clock, a
+//! search node its controller, an adapter its PSO), so an in-process run and the ROS 2
+//! nodes given the same file run the same experiment.
+//!
+//! A key the format does not have is an error naming it, in every section (a typo must not
+//! silently fall back to a default); a value out of range is an error naming its key.
+//!
+//! One source of truth: the paper's numbers are the defaults ([`crate::paper`]); the
+//! world's settings are [`WorldConfig`], the controller's [`ControllerConfig`], the PSO's
+//! [`PsoParams`] and [`Neighbourhood`], the parameter ranges [`ParamRanges`]. This module
+//! lives in `epuck_interfaces`, below the simulator, the controller and the PSO, because
+//! every one of their node binaries reads the whole file.
+
+#[cfg(feature = "ros")]
+pub mod args;
+pub mod controller;
+pub mod neighbourhood;
+pub mod pso;
+pub mod scenario;
+pub mod search;
+pub mod world;
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+pub use controller::ControllerConfig;
+pub use neighbourhood::Neighbourhood;
+pub use pso::PsoParams;
+pub use scenario::{BetweenEvaluations, Scenario, ScenarioPhase};
+pub use search::{PARAM_COUNT, PARAM_NAMES, ParamError, ParamRanges, SearchParams};
+pub use world::WorldConfig;
+
+use crate::paper;
+use crate::seeds::{Stream, derive};
+
+/// The master seed when none is given (ours, not the paper's).
+pub const DEFAULT_SEED: u64 = 1;
+
+/// A complete, serialisable description of one adaptation run (also written into every
+/// run's `summary.json` and `config.toml`, so a run can be repeated from its own output).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ExperimentConfig {
+    /// Master seed; every random stream of the run is derived from it ([`crate::seeds`]):
+    /// the world's ([`Self::world_seed`]), each controller's and each particle's.
+    pub seed: u64,
+    /// PSO iterations (§4.1: 100). Each iteration runs
+    /// [`paper::EVALUATIONS_PER_ITERATION`] evaluations.
+    pub iterations: usize,
+    /// Length of one evaluation in simulated seconds (§4.1: 2 minutes).
+    pub evaluation_s: f64,
+    /// Particle neighbourhood (§4.1: lbest, ibest or gbest).
+    pub neighbourhood: Neighbourhood,
+    /// What happens to robots and targets between evaluations (the paper does not say).
+    /// Each controller is reset at the start of every evaluation either way, so it never
+    /// compares an intensity with one measured under other parameters.
+    pub between_evaluations: BetweenEvaluations,
+    /// Targets per phase (§4.1 static, §5 non-static).
+    pub scenario: Scenario,
+    /// Arena, robots (`world.robots` is also the swarm size: one particle per robot),
+    /// sensors, emission model.
+    pub world: WorldConfig,
+    /// Fixed controller settings. `None`: derived from `world.geometry` and
+    /// `world.control_step_s` (top wheel speed, the e-puck's sensor layout).
+    pub controller: Option<ControllerConfig>,
+    /// How a normalised particle maps to the four search parameters (§4.1).
+    pub param_ranges: ParamRanges,
+    /// The PSO constants (§4.1).
+    pub pso: PsoParams,
+}
+
+impl Default for ExperimentConfig {
+    fn default() -> Self {
+        Self {
+            seed: DEFAULT_SEED,
+            iterations: paper::ITERATIONS,
+            evaluation_s: paper::EVALUATION_S,
+            neighbourhood: Neighbourhood::default(),
+            between_evaluations: BetweenEvaluations::Keep,
+            scenario: Scenario::paper_static(),
+            world: WorldConfig::default(),
+            controller: None,
+            param_ranges: ParamRanges::default(),
+            pso: PsoParams::default(),
+        }
+    }
+}
+
+/// Why a configuration was rejected.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("cannot read the file: {0}")]
+    Read(String),
+    /// Not TOML, or not this format: an unknown key or a wrong type (the message names the
+    /// key and its line).
+    #[error("TOML: {0}")]
+    Parse(String),
+    /// A value out of range.
+    #[error("{key}: {reason}")]
+    Invalid { key: String, reason: String },
+    /// Any of the above, in a named file.
+    #[error("{file}: {error}")]
+    InFile {
+        file: String,
+        error: Box<ConfigError>,
+    },
+}
+
+impl ConfigError {
+    /// `key` (its path in the file, e.g. `world.arena.width_m`) has a bad value.
+    pub fn invalid(key: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self::Invalid {
+            key: key.into(),
+            reason: reason.into(),
+        }
+    }
+
+    /// This error, found in `file`.
+    pub fn in_file(self, file: &Path) -> Self {
+        Self::InFile {
+            file: file.display().to_string(),
+            error: Box::new(self),
+        }
+    }
+}
+
+/// `key` must be finite and > 0.
+pub(crate) fn positive(key: &str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::invalid(
+            key,
+            format!("must be finite and > 0, got {v}"),
+        ))
+    }
+}
+
+/// `key` must be finite and >= 0.
+pub(crate) fn non_negative(key: &str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::invalid(
+            key,
+            format!("must be finite and >= 0, got {v}"),
+        ))
+    }
+}
+
+impl ExperimentConfig {
+    /// The controller settings this run uses (explicit, or derived from the world).
+    pub fn controller_config(&self) -> ControllerConfig {
+        self.controller.clone().unwrap_or_else(|| {
+            let mut c = ControllerConfig::from_geometry(&self.world.geometry);
+            c.control_step_s = self.world.control_step_s;
+            c
+        })
+    }
+
+    /// The world's seed, derived from the master seed (the same in the in-process run and
+    /// in the simulator node).
+    pub fn world_seed(&self) -> u64 {
+        derive(self.seed, Stream::World, 0)
+    }
+
+    /// Control steps per evaluation: `evaluation_s / control_step_s`, rounded (1875 for
+    /// the paper's 120 s at 64 ms).
+    pub fn steps_per_evaluation(&self) -> u64 {
+        crate::robot::control_steps(self.evaluation_s, self.world.control_step_s) as u64
+    }
+
+    /// Control steps per PSO iteration (its [`paper::EVALUATIONS_PER_ITERATION`]
+    /// evaluations).
+    pub fn steps_per_iteration(&self) -> u64 {
+        u64::from(paper::EVALUATIONS_PER_ITERATION) * self.steps_per_evaluation()
+    }
+
+    /// Check every part and that the parts agree with each other.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.world.validate()?;
+        self.scenario.validate()?;
+        let controller = self.controller_config();
+        controller.validate()?;
+        if controller.control_step_s != self.world.control_step_s {
+            return Err(ConfigError::invalid(
+                "controller.control_step_s",
+                format!(
+                    "({}) must equal world.control_step_s ({}): the controller is stepped \
+                     once per world step",
+                    controller.control_step_s, self.world.control_step_s
+                ),
+            ));
+        }
+        self.param_ranges
+            .validate()
+            .map_err(|e| ConfigError::invalid("param_ranges", e.to_string()))?;
+        self.pso.validate()?;
+        if self.pso.dimensions != PARAM_COUNT {
+            return Err(ConfigError::invalid(
+                "pso.dimensions",
+                format!(
+                    "is {} but the controller has {PARAM_COUNT} parameters",
+                    self.pso.dimensions
+                ),
+            ));
+        }
+        if self.iterations == 0 {
+            return Err(ConfigError::invalid("iterations", "must be at least 1"));
+        }
+        if !(self.evaluation_s.is_finite() && self.evaluation_s >= self.world.control_step_s) {
+            return Err(ConfigError::invalid(
+                "evaluation_s",
+                format!(
+                    "must be finite and at least one control step ({} s), got {}",
+                    self.world.control_step_s, self.evaluation_s
+                ),
+            ));
+        }
+        if self.world.robots == 0 {
+            return Err(ConfigError::invalid("world.robots", "must be at least 1"));
+        }
+        Ok(())
+    }
+
+    /// Parse a TOML configuration (missing fields take the defaults; unknown keys are
+    /// errors) and validate it.
+    pub fn from_toml(text: &str) -> Result<Self, ConfigError> {
+        let config: Self = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Read and parse the file at `path`, not yet validated (flags may still change it);
+    /// every error names the file. The one place where the experiment file is read.
+    pub fn read(path: &Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ConfigError::Read(e.to_string()).in_file(path))?;
+        toml::from_str(&text).map_err(|e| ConfigError::Parse(e.to_string()).in_file(path))
+    }
+
+    /// [`Self::read`] and [`Self::validate`]; every error names the file.
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let config = Self::read(path)?;
+        config.validate().map_err(|e| e.in_file(path))?;
+        Ok(config)
+    }
+
+    /// The configuration as TOML (what `swarm config` prints).
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("configuration types always serialise to TOML")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_papers_and_valid() {
+        let c = ExperimentConfig::default();
+        c.validate().unwrap();
+        assert_eq!(c.steps_per_evaluation(), 1875);
+        assert_eq!(c.steps_per_iteration(), 3750);
+        assert_eq!(c.world.robots, 50);
+        assert_eq!(c.iterations, 100);
+        assert_eq!(c.evaluation_s, 120.0);
+        assert_eq!(c.world.emission.max_intensity, 255.0);
+    }
+
+    #[test]
+    fn toml_round_trip_and_partial_files() {
+        let c = ExperimentConfig::default();
+        let back = ExperimentConfig::from_toml(&c.to_toml()).unwrap();
+        assert_eq!(back, c);
+        let partial =
+            ExperimentConfig::from_toml("iterations = 3\nneighbourhood = \"lbest\"\n").unwrap();
+        assert_eq!(partial.iterations, 3);
+        assert_eq!(partial.neighbourhood, Neighbourhood::LBEST);
+        assert_eq!(partial.world, WorldConfig::default());
+    }
+
+    #[test]
+    fn bad_files_are_clear_errors() {
+        for (text, needle) in [
+            ("iteratons = 3", "unknown field `iteratons`"),
+            ("[world]\nrobotz = 3", "unknown field `robotz`"),
+            ("[world.emission]\nnoise = 3.0", "unknown field `noise`"),
+            ("[pso]\nww = 0.5", "unknown field `ww`"),
+            ("[controller]\nspeed = 0.1", "unknown field `speed`"),
+            ("[param_ranges]\nstep = [0.1, 1.0]", "unknown field `step`"),
+            (
+                "[scenario]\nname = \"x\"\nphases = []\ncolour = 1",
+                "unknown field `colour`",
+            ),
+            ("iterations = 0", "iterations: must be at least 1"),
+            ("evaluation_s = nan", "evaluation_s"),
+            ("neighbourhood = \"ring:x\"", "ring:x"),
+            ("[pso]\ndimensions = 3", "pso.dimensions"),
+            ("[pso]\ninertia = nan", "pso.inertia"),
+            ("[world]\nrobots = 0", "world.robots"),
+            ("[world.arena]\nwidth_m = -1.0", "world.arena.width_m"),
+            ("[controller]\ncontrol_step_s = 0.032", "control_step_s"),
+            ("this is not toml", "TOML"),
+        ] {
+            let err = ExperimentConfig::from_toml(text).unwrap_err().to_string();
+            assert!(err.contains(needle), "{text:?}: {err}");
+        }
+    }
+
+    #[test]
+    fn a_file_error_names_the_file() {
+        let dir = std::env::temp_dir().join(format!("epuck_config_test_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("bad.toml");
+        std::fs::write(&path, "[world]\nrobotz = 3\n").unwrap();
+        let err = ExperimentConfig::load(&path).unwrap_err().to_string();
+        assert!(err.starts_with(&path.display().to_string()), "{err}");
+        assert!(err.contains("robotz"), "{err}");
+        let missing = ExperimentConfig::load(&dir.join("missing.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(missing.contains("missing.toml") && missing.contains("cannot read"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

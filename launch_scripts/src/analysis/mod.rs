@@ -1,0 +1,18 @@
+//! The analyses of a reproduction grid's stored runs (pure functions of the runs in the
+//! grid's canonical order, so the output is byte-identical whatever order, thread or shard
+//! the runs came from):
+//!
+//! - [`aggregate`]: per-iteration curves (Fig. 2, 4), final average versus best found
+//!   (Fig. 3), and the significance tests of §4.2 over the cells;
+//! - [`statistics`]: one-way ANOVA and two-sample t-tests (Welch, Student), Cohen's d;
+//! - [`figures`]: line and bar charts (plotters, embedded font), PNG and SVG;
+//!   [`paper_figures`]: which figures a grid gets and what they show;
+//! - [`report`]: `REPORT.md`, each claim of the paper beside our number;
+//! - [`files`]: every table, figure and the report, written atomically.
+
+pub mod aggregate;
+pub mod figures;
+pub mod files;
+pub mod paper_figures;
+pub mod report;
+pub mod statistics;

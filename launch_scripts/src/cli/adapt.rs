@@ -1,0 +1,122 @@
+//! `swarm adapt`: one complete adaptation in process.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use epuck_interfaces::config::ExperimentConfig;
+use epuck_interfaces::config::args::ExperimentArgs;
+
+use crate::experiment::{Adaptation, BestParticle, IterationRow, RunRecorder, Summary};
+
+/// One run: the experiment (file and flags), where to write it, and how to show it.
+#[derive(Debug, Args)]
+pub struct AdaptArgs {
+    #[command(flatten)]
+    pub experiment: ExperimentArgs,
+    /// Output directory [default: runs/<command>-<scenario>-<neighbourhood>-seed<seed>].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Overwrite an existing run in the output directory.
+    #[arg(long)]
+    pub force: bool,
+    /// No progress bar, only the final line.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+impl AdaptArgs {
+    /// The configuration this run uses: the file (or the paper's defaults) with the flags
+    /// applied, validated.
+    pub fn configuration(&self) -> Result<ExperimentConfig> {
+        Ok(self.experiment.load()?)
+    }
+
+    /// `--out`, or `runs/<command>-<scenario>-<neighbourhood>-seed<seed>`.
+    pub fn out_dir(&self, command: &str, config: &ExperimentConfig) -> PathBuf {
+        self.out.clone().unwrap_or_else(|| {
+            Path::new("runs").join(format!(
+                "{command}-{}-{}-seed{}",
+                config.scenario.name, config.neighbourhood, config.seed
+            ))
+        })
+    }
+}
+
+pub fn adapt(args: &AdaptArgs) -> Result<()> {
+    let config = args.configuration()?;
+    let out = args.out_dir("adapt", &config);
+    let mut recorder = RunRecorder::create(&out, &config, args.force)?;
+    let started = Instant::now();
+    let mut adaptation = Adaptation::new(config.clone())?;
+    let bar = crate::experiment::iterations_bar(config.iterations, args.quiet);
+    let mut summary = Summary::started(format!("swarm {}", env!("CARGO_PKG_VERSION")), &config);
+    let mut last_row = None;
+    while !adaptation.is_done() {
+        let outcome = match adaptation.run_iteration() {
+            Ok(o) => o,
+            Err(e) => {
+                summary.error = Some(e.to_string());
+                summary.wall_time_s = started.elapsed().as_secs_f64();
+                recorder.write_summary(&summary)?;
+                bar.abandon();
+                return Err(e).context(format!(
+                    "iteration {} failed; completed iterations are in {}",
+                    adaptation.iteration(),
+                    out.display()
+                ));
+            }
+        };
+        let row = IterationRow::new(&outcome, &config);
+        recorder.append(&row)?;
+        summary.completed_iterations = adaptation.iteration();
+        summary.complete = adaptation.is_done();
+        summary.wall_time_s = started.elapsed().as_secs_f64();
+        summary.best_particle = Some(best_particle(&adaptation)?);
+        recorder.write_summary(&summary)?;
+        bar.set_message(format!(
+            "fitness {:.4} (pbest {:.4}), targets found {} / {}",
+            row.new_fitness_mean,
+            row.pbest_fitness_mean,
+            row.new_targets_found,
+            row.pbest_targets_found
+        ));
+        bar.inc(1);
+        last_row = Some(row);
+    }
+    bar.finish_and_clear();
+    let sim_s = adaptation.world().time_s();
+    let wall_s = started.elapsed().as_secs_f64();
+    if let Some(row) = last_row {
+        println!(
+            "{} iterations of {} robots ({}, {}) in {:.1} s wall = {:.0}x real time; last \
+             iteration: fitness {:.4}, targets found {}; results in {}",
+            config.iterations,
+            config.world.robots,
+            config.scenario.name,
+            config.neighbourhood,
+            wall_s,
+            sim_s / wall_s,
+            row.new_fitness_mean,
+            row.new_targets_found,
+            recorder.dir().display()
+        );
+    }
+    Ok(())
+}
+
+fn best_particle(adaptation: &Adaptation) -> Result<BestParticle> {
+    let (index, p) = adaptation.swarm().best_particle();
+    let clamped = adaptation
+        .swarm()
+        .params()
+        .clamp_for_evaluation(p.personal_best());
+    Ok(BestParticle {
+        index,
+        personal_best: p.personal_best().to_vec(),
+        params: adaptation.config().param_ranges.scale(&clamped)?,
+        fitness: p.personal_best_fitness(),
+        evaluations: p.personal_best_evaluations(),
+    })
+}

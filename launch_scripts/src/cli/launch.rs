@@ -1,0 +1,127 @@
+//! `swarm launch` (the whole system over DDS) and `swarm robot` (one robot's nodes in a
+//! process of their own, what `--processes per-robot` starts).
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use epuck_interfaces::config::ExperimentConfig;
+
+use super::adapt::AdaptArgs;
+use crate::launch::plan::Stepping;
+use crate::launch::{LaunchOptions, Processes};
+
+#[derive(Debug, Args)]
+pub struct LaunchArgs {
+    #[command(flatten)]
+    common: AdaptArgs,
+    /// Where the robots' nodes run: all in this process sharing one DDS participant, or a
+    /// process (participant) per robot.
+    #[arg(long, value_enum, default_value_t = Processes::One)]
+    processes: Processes,
+    /// Lockstep: wall milliseconds the simulator waits for a step's commands.
+    #[arg(long, default_value_t = epuck_sim::node::settings::DEFAULT_LOCKSTEP_TIMEOUT_MS)]
+    lockstep_timeout_ms: u64,
+    /// Longest wait, in wall seconds, for every robot to connect before the first step.
+    #[arg(long, default_value_t = 60.0)]
+    start_timeout_s: f64,
+    /// Once every robot is connected, wait this many wall seconds more before the first
+    /// step, so that tools started beside the launch (rclpy scripts, RViz) discover the
+    /// topics and miss nothing.
+    #[arg(long, default_value_t = 0.0)]
+    start_after_s: f64,
+    /// Let the search nodes offer the ROS parameter services (`ros2 param`, rclpy
+    /// parameter clients). Off by default: 13 more DDS endpoints per robot slow the run.
+    #[arg(long)]
+    parameter_services: bool,
+    /// Sim seconds a robot's PSO adapter waits for its neighbours' particle states before
+    /// it moves with those that came (the paper's synchronous PSO, with a bound so that a
+    /// missing neighbour never blocks the swarm).
+    #[arg(long, default_value_t = pso_adapter::AdapterConfig::default().neighbour_timeout_s)]
+    neighbour_timeout_s: f64,
+}
+
+#[derive(Debug, Args)]
+pub struct RobotArgs {
+    /// The run's configuration (the launch writes it as config.toml).
+    #[arg(long, value_name = "FILE")]
+    config: PathBuf,
+    #[arg(long)]
+    robot_id: usize,
+    #[arg(long)]
+    parameter_services: bool,
+    #[arg(long)]
+    neighbour_timeout_s: f64,
+}
+
+pub fn launch(args: &LaunchArgs) -> Result<()> {
+    let config = args.common.configuration()?;
+    let out = args.common.out_dir("launch", &config);
+    let seconds = |name: &str, v: f64| {
+        Duration::try_from_secs_f64(v)
+            .ok()
+            .filter(|d| *d <= Duration::from_secs(3600))
+            .with_context(|| format!("{name} must be from 0 to 3600 s, got {v}"))
+    };
+    if !(1..=3_600_000).contains(&args.lockstep_timeout_ms) {
+        anyhow::bail!("--lockstep-timeout-ms must be from 1 to 3600000");
+    }
+    pso_adapter::AdapterConfig {
+        neighbour_timeout_s: args.neighbour_timeout_s,
+        ..Default::default()
+    }
+    .validate()
+    .context("--neighbour-timeout-s")?;
+    let options = LaunchOptions {
+        out: out.clone(),
+        force: args.common.force,
+        quiet: args.common.quiet,
+        processes: args.processes,
+        parameter_services: args.parameter_services,
+        neighbour_timeout_s: args.neighbour_timeout_s,
+        stepping: Stepping {
+            lockstep_timeout: Duration::from_millis(args.lockstep_timeout_ms),
+            start_timeout: seconds("--start-timeout-s", args.start_timeout_s)?,
+            start_delay: seconds("--start-after-s", args.start_after_s)?,
+        },
+    };
+    let r = crate::launch::run(&config, &options)?;
+    println!(
+        "{} of {} iterations of {} robots over DDS ({} nodes, {:?}) in {:.1} s wall; all \
+         connected after {}; {:.1}x real time while stepping; results in {}",
+        r.completed_iterations,
+        config.iterations,
+        r.robots,
+        r.nodes,
+        r.processes,
+        r.wall_s,
+        r.all_connected_after_s
+            .map_or("never".to_string(), |s| format!("{s:.2} s")),
+        r.real_time_factor,
+        out.display()
+    );
+    if r.interrupted {
+        std::process::exit(130);
+    }
+    if r.completed_iterations < config.iterations as u64 {
+        anyhow::bail!(
+            "only {} of {} iterations completed; see {}",
+            r.completed_iterations,
+            config.iterations,
+            out.join("launch.json").display()
+        );
+    }
+    Ok(())
+}
+
+/// `swarm robot`: the run's configuration file (the launch wrote it) and the robot.
+pub fn robot(args: &RobotArgs) -> Result<()> {
+    let config = ExperimentConfig::load(&args.config)?;
+    crate::launch::run_robot(
+        &config,
+        args.robot_id,
+        args.parameter_services,
+        args.neighbour_timeout_s,
+    )
+}

@@ -1,0 +1,66 @@
+//! The `swarm` command line. Thin: parse flags, build a configuration, call the driver,
+//! show progress, write files. One module per command: [`adapt`], [`launch`] (also
+//! `robot`), [`reproduce`] (also `aggregate`); `bench` is [`crate::bench`].
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+
+pub mod adapt;
+pub mod launch;
+pub mod reproduce;
+
+use crate::bench;
+use crate::experiment::ExperimentConfig;
+use adapt::AdaptArgs;
+use launch::{LaunchArgs, RobotArgs};
+
+/// Adaptive multi-robot search with distributed PSO (Pugh & Martinoli): simulator,
+/// controller and PSO in one process.
+#[derive(Debug, Parser)]
+#[command(name = "swarm", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run one complete adaptation (default: the paper's §4.1 set-up) and write
+    /// iterations.csv, summary.json and config.toml into the output directory.
+    Adapt(AdaptArgs),
+    /// Print the default configuration as TOML (a starting point for --config).
+    Config,
+    /// Measure the wall time of one 50-robot, 120-s evaluation on one core.
+    Bench(bench::BenchArgs),
+    /// Reproduce the paper: {static, non-static} × {lbest, ibest, gbest} × 250 runs,
+    /// in parallel, resumable, shardable; then tables, figures and REPORT.md.
+    Reproduce(reproduce::ReproduceArgs),
+    /// Merge the stored runs of a (sharded) reproduction and write tables, figures and
+    /// REPORT.md.
+    Aggregate(reproduce::AggregateArgs),
+    /// Run one adaptation as a ROS 2 system over DDS: the simulator node, a search node and
+    /// a PSO adapter node per robot (lockstep), writing the same iterations.csv as `adapt`
+    /// plus launch.json (real-time factor, connection time, node counters).
+    Launch(LaunchArgs),
+    /// One robot's search and adapter nodes in a process of their own (started by
+    /// `launch --processes per-robot`; runs until SIGINT or SIGTERM).
+    #[command(hide = true)]
+    Robot(RobotArgs),
+}
+
+/// Entry point of the `swarm` binary.
+pub fn main() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Adapt(args) => adapt::adapt(&args),
+        Command::Config => {
+            print!("{}", ExperimentConfig::default().to_toml());
+            Ok(())
+        }
+        Command::Bench(args) => bench::run(&args),
+        Command::Reproduce(args) => reproduce::reproduce(&args),
+        Command::Aggregate(args) => reproduce::aggregate_cmd(&args),
+        Command::Launch(args) => launch::launch(&args),
+        Command::Robot(args) => launch::robot(&args),
+    }
+}

@@ -1,0 +1,17 @@
+//! The in-process experiment: the adaptation loop ([`adaptation`]: world, 50 controllers and
+//! the swarm in one process, the reference the ROS 2 run is checked against), what a run
+//! writes to disk ([`record`]), what it shows meanwhile ([`progress`]), and the
+//! descriptive statistics of one iteration ([`stats`]). The configuration is
+//! [`ExperimentConfig`] (`epuck_interfaces::config`).
+
+pub mod adaptation;
+pub mod progress;
+pub mod record;
+pub mod stats;
+
+pub use adaptation::{
+    Adaptation, AdaptationError, BestFound, Evaluation, EvaluationProfile, IterationOutcome,
+};
+pub use epuck_interfaces::config::{BetweenEvaluations, ConfigError, ExperimentConfig};
+pub use progress::{iterations_bar, println_above};
+pub use record::{BestParticle, IterationRow, RunRecorder, Summary};
