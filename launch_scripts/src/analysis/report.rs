@@ -3,6 +3,8 @@
 
 use std::fmt::Write as _;
 
+use epuck_interfaces::paper;
+
 use super::aggregate::{Aggregate, CurveRow, Evaluations, FinalRow, SignificanceRow};
 use super::paper_figures::figure_list;
 use crate::reproduction::grid::GridSpec;
@@ -137,13 +139,19 @@ pub fn render(spec: &GridSpec, agg: &Aggregate, curve: Evaluations) -> String {
          evaluations too.\n",
         curve.label()
     );
-    let deviates =
-        b.world.robots != 50 || b.iterations != 100 || b.evaluation_s != 120.0 || spec.runs != 250;
+    let deviates = b.world.robots != paper::ROBOTS
+        || b.iterations != paper::ITERATIONS
+        || b.evaluation_s != paper::EVALUATION_S
+        || spec.runs != paper::RUNS;
     if deviates {
         let _ = writeln!(
             out,
-            "> This grid is **not** the paper's set-up (250 runs, 50 robots, 100 iterations, 120 s); the \
-             comparisons below are indicative only.\n"
+            "> This grid is **not** the paper's set-up ({} runs, {} robots, {} iterations, {} s); the \
+             comparisons below are indicative only.\n",
+            paper::RUNS,
+            paper::ROBOTS,
+            paper::ITERATIONS,
+            paper::EVALUATION_S
         );
     }
 
