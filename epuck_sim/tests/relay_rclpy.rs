@@ -116,6 +116,39 @@ fn a_driver_s_topics_reach_an_unchanged_search_node_through_the_relay() {
         }
         assert_eq!(o["neighbours"].as_u64(), Some(0));
     }
+    // The robot in the swarm's TF tree: /tf at every observation's pose, /tf_static with
+    // the sensors at the e-puck's mounts, all under the robot's prefix.
+    let tf = j["tf"].as_array().unwrap();
+    assert!(tf.len() >= observations.len() / 2, "{j}");
+    for t in tf {
+        assert_eq!(t["parent"], "odom", "{t}");
+        assert_eq!(t["child"], "epuck_2/base_link", "{t}");
+        let o = observations
+            .iter()
+            .find(|o| o["stamp_ns"] == t["stamp_ns"])
+            .unwrap_or_else(|| panic!("/tf {t} matches no observation"));
+        assert_eq!(t["x"], o["x"]);
+        assert_eq!(t["y"], o["y"]);
+        assert!((t["yaw"].as_f64().unwrap() - 0.3).abs() < 1e-9, "{t}");
+    }
+    let geometry = epuck_interfaces::robot::EpuckGeometry::default();
+    let tf_static = j["tf_static"].as_array().unwrap();
+    assert_eq!(tf_static.len(), 8, "{j}");
+    for (k, t) in tf_static.iter().enumerate() {
+        assert_eq!(t["parent"], "epuck_2/base_link");
+        assert_eq!(t["child"], format!("epuck_2/ps{k}"));
+        let a = geometry.proximity_angles_rad[k];
+        let r = geometry.proximity_mount_radius_m;
+        assert!(
+            (t["x"].as_f64().unwrap() - r * a.cos()).abs() < 1e-12,
+            "{t}"
+        );
+        assert!(
+            (t["y"].as_f64().unwrap() - r * a.sin()).abs() < 1e-12,
+            "{t}"
+        );
+        assert!((t["yaw"].as_f64().unwrap() - a).abs() < 1e-9, "{t}");
+    }
     let commands = j["commands"].as_array().unwrap();
     assert!(commands.len() >= 20, "{j}");
     assert!(

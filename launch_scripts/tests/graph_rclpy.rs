@@ -19,6 +19,8 @@ fn expected() -> Vec<String> {
     let last = format!("/epuck_{}", ROBOTS - 1);
     let mut t: Vec<String> = [
         "/clock",
+        "/tf",
+        "/tf_static",
         "/swarm/status",
         "/swarm/markers",
         "/swarm/particle_states",
@@ -115,6 +117,8 @@ fn assert_one_type_per_topic(graph: &Value) {
     );
     let type_of = |t: &str| topics[t][0].as_str().unwrap().to_string();
     assert_eq!(type_of("/clock"), "rosgraph_msgs/msg/Clock");
+    assert_eq!(type_of("/tf"), "tf2_msgs/msg/TFMessage");
+    assert_eq!(type_of("/tf_static"), "tf2_msgs/msg/TFMessage");
     assert_eq!(type_of("/epuck_0/cmd_vel"), "geometry_msgs/msg/Twist");
     assert_eq!(type_of("/epuck_0/odom"), "nav_msgs/msg/Odometry");
     assert_eq!(

@@ -226,3 +226,54 @@ fn the_launch_files_are_valid_python() {
         );
     }
 }
+
+/// The RViz config shows what the simulator publishes: fixed frame `odom` (the frame of the
+/// TF tree's root and of the markers), the TF tree, `/swarm/markers`, and per-robot
+/// displays only on topics of the simulator's table with the matching type.
+#[test]
+fn the_rviz_config_shows_the_simulators_frames_and_topics() {
+    use epuck_sim::node::core::convert::ODOM_FRAME;
+    use epuck_sim::node::core::links::OutTopic;
+    let text = read("rviz/swarm.rviz");
+    let config: serde_json::Value = serde_saphyr::from_str(&text).expect("the RViz config is YAML");
+    let manager = &config["Visualization Manager"];
+    assert_eq!(manager["Global Options"]["Fixed Frame"], ODOM_FRAME);
+    // Every display, groups flattened.
+    fn displays(list: &serde_json::Value, out: &mut Vec<serde_json::Value>) {
+        for d in list.as_array().into_iter().flatten() {
+            if d["Class"] == "rviz_common/Group" {
+                displays(&d["Displays"], out);
+            } else {
+                out.push(d.clone());
+            }
+        }
+    }
+    let mut all = Vec::new();
+    displays(&manager["Displays"], &mut all);
+    let class = |c: &str| all.iter().filter(|d| d["Class"] == c).count();
+    assert_eq!(class("rviz_default_plugins/TF"), 1);
+    assert!(class("rviz_default_plugins/Odometry") >= 1);
+    assert_eq!(class("rviz_default_plugins/Range"), 8);
+    for d in &all {
+        let Some(topic) = d["Topic"]["Value"].as_str() else {
+            continue;
+        };
+        let want = match d["Class"].as_str().unwrap() {
+            "rviz_default_plugins/MarkerArray" => {
+                assert_eq!(topic, "/swarm/markers");
+                continue;
+            }
+            "rviz_default_plugins/Odometry" => vec![OutTopic::Odom],
+            "rviz_default_plugins/Range" => (0..8).map(OutTopic::Ps).collect(),
+            other => panic!("display {other} on {topic} is not checked"),
+        };
+        let (ns, base) = topic.rsplit_once('/').unwrap();
+        assert!(
+            ns.starts_with(&format!("/{NAMESPACE_PREFIX}_")),
+            "{topic} is not a robot's"
+        );
+        let t = OutTopic::named(base).unwrap_or_else(|| panic!("{topic}: no such topic"));
+        assert!(want.contains(&t), "{topic} shown by {}", d["Class"]);
+        assert_eq!(d["Topic"]["Reliability Policy"], "Reliable", "{topic}");
+    }
+}

@@ -8,12 +8,13 @@ in range), <ns>/intensity (sensor_msgs/Illuminance = --intensity) and then <ns>/
 effort) a driver uses. Publishing starts once the relay and the search node are
 discovered. After --nan-odom-at messages one odometry message has a NaN
 position. Subscribes <ns>/observation (epuck_interfaces/Observation) and <ns>/cmd_vel
-(geometry_msgs/Twist) and prints one JSON line: the odometry sent (stamp -> x), the
-observations received (stamp, pose, intensity, proximity) and the commands received. Exit 0
+(geometry_msgs/Twist), /tf and /tf_static (tf2_msgs/TFMessage, with tf2_ros's listener QoS)
+and prints one JSON line: the odometry sent (stamp -> x), the observations received (stamp,
+pose, intensity, proximity), the commands and the transforms received. Exit 0
 once --observations observations and as many commands have arrived and the NaN odometry
 has been sent, 2 on a timeout.
 
-Run inside the private network namespace, through bin/ros-env (epuck_interfaces):
+Run inside the private network namespace, through bin/ros-env (epuck_interfaces, tf2_msgs):
 tools/netns-run .venv-ros/bin/ros-env python ...
 """
 
@@ -24,8 +25,9 @@ import sys
 import time
 
 import rclpy
-from rclpy.qos import qos_profile_sensor_data
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from epuck_interfaces.msg import Observation
+from tf2_msgs.msg import TFMessage
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Illuminance, Range
@@ -67,6 +69,25 @@ def main():
 
     node.create_subscription(Observation, f"{args.ns}/observation", on_observation, 10)
     node.create_subscription(Twist, f"{args.ns}/cmd_vel", on_cmd, 10)
+    tf, tf_static = [], []
+
+    def transforms(into):
+        def on_tf(m):
+            for t in m.transforms:
+                r = t.transform.rotation
+                into.append({
+                    "parent": t.header.frame_id, "child": t.child_frame_id,
+                    "stamp_ns": stamp_ns(t.header.stamp),
+                    "x": t.transform.translation.x, "y": t.transform.translation.y,
+                    "yaw": math.atan2(2.0 * (r.w * r.z + r.x * r.y), 1.0 - 2.0 * (r.y * r.y + r.z * r.z)),
+                })
+        return on_tf
+
+    # tf2_ros's TransformListener QoS: /tf reliable, depth 100; /tf_static latched.
+    node.create_subscription(TFMessage, "/tf", transforms(tf), 100)
+    node.create_subscription(TFMessage, "/tf_static", transforms(tf_static), QoSProfile(
+        depth=1, reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL))
 
     # Publish only once the relay and the search node are discovered (and give their side
     # of discovery a moment), so that the NaN odometry is not lost before the match.
@@ -91,7 +112,8 @@ def main():
             for i, pub in enumerate(ps):
                 r = Range()
                 r.header.stamp = stamp
-                r.header.frame_id = f"{args.ns[1:]}/ps{i}"
+                # As the cyberbotics driver stamps them: frames without a robot prefix.
+                r.header.frame_id = f"ps{i}"
                 r.radiation_type = Range.INFRARED
                 r.min_range, r.max_range = 0.0, 0.07
                 r.range = args.near if i == 1 else math.inf
@@ -103,7 +125,7 @@ def main():
             o = Odometry()
             o.header.stamp = stamp
             o.header.frame_id = "odom"
-            o.child_frame_id = f"{args.ns[1:]}/base_link"
+            o.child_frame_id = "base_link"
             x = 0.01 * k
             o.pose.pose.position.x = math.nan if k == args.nan_odom_at else x
             o.pose.pose.position.y = 0.2
@@ -118,7 +140,7 @@ def main():
             and k > args.nan_odom_at)
     print(json.dumps({
         "done": done, "odometry_sent": k, "sent": sent,
-        "observations": observations, "commands": commands,
+        "observations": observations, "commands": commands, "tf": tf, "tf_static": tf_static,
         "matched_after_s": matched_after_s, "after_s": time.monotonic() - start,
     }))
     node.destroy_node()

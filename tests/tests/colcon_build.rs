@@ -408,7 +408,7 @@ fn colcon_builds_every_ros_package() {
         }
     }
     assert!(install.join("setup.sh").is_file(), "no install/setup.sh");
-    for dir in ["launch", "config"] {
+    for dir in ["launch", "config", "rviz"] {
         assert!(
             install
                 .join("launch_scripts/share/launch_scripts")
@@ -421,6 +421,7 @@ fn colcon_builds_every_ros_package() {
         "launch/swarm.launch.py",
         "launch/real_robots.launch.py",
         "config/search_params.yaml",
+        "rviz/swarm.rviz",
     ] {
         assert!(
             install

@@ -33,12 +33,14 @@ use epuck_interfaces::msg::epuck::{
     SwarmStatus,
 };
 use epuck_interfaces::msg::geometry_msgs::{
-    Point, Pose, PoseWithCovariance, Quaternion, Twist, TwistWithCovariance, Vector3,
+    Point, Pose, PoseWithCovariance, Quaternion, Transform, TransformStamped, Twist,
+    TwistWithCovariance, Vector3,
 };
 use epuck_interfaces::msg::nav_msgs::Odometry;
 use epuck_interfaces::msg::rosgraph_msgs::Clock;
 use epuck_interfaces::msg::sensor_msgs::{CompressedImage, Illuminance, LaserScan, Range};
 use epuck_interfaces::msg::std_msgs::{ColorRGBA, Header};
+use epuck_interfaces::msg::tf2_msgs::TFMessage;
 use epuck_interfaces::msg::visualization_msgs::{Marker, MarkerArray, MeshFile, UVCoordinate};
 use epuck_interfaces::msg::{RosMessageType, TYPE_NAMES, layout};
 
@@ -452,6 +454,27 @@ fn cases() -> Vec<Case> {
             TwistWithCovariance {
                 twist,
                 covariance: covariance(100.0),
+            },
+            &[],
+        ),
+        case(Transform::planar(1.25, -0.5, 2.5), &[]),
+        case(
+            TransformStamped {
+                header: header(99, 64_000_000, "odom"),
+                child_frame_id: "epuck_7/base_link".into(),
+                transform: Transform::planar(3.5, 0.25, -1.0),
+            },
+            &[],
+        ),
+        case(
+            TFMessage {
+                transforms: (0..3)
+                    .map(|i| TransformStamped {
+                        header: header(7, 128_000_000, "epuck_3/base_link"),
+                        child_frame_id: format!("epuck_3/ps{i}"),
+                        transform: Transform::planar(0.035, -0.01 * i as f64, 0.26 * i as f64),
+                    })
+                    .collect(),
             },
             &[],
         ),

@@ -14,6 +14,7 @@ use epuck_interfaces::msg::geometry_msgs::Twist;
 use epuck_interfaces::msg::nav_msgs::Odometry;
 use epuck_interfaces::msg::rosgraph_msgs::Clock;
 use epuck_interfaces::msg::sensor_msgs::{Illuminance, Range};
+use epuck_interfaces::msg::tf2_msgs::TFMessage;
 use epuck_interfaces::msg::visualization_msgs::MarkerArray;
 use epuck_interfaces::paper;
 use epuck_interfaces::robot::PROXIMITY_SENSORS;
@@ -85,6 +86,9 @@ struct Endpoints {
     clock: Publisher<Clock>,
     status: Publisher<SwarmStatus>,
     markers: Publisher<MarkerArray>,
+    tf: Publisher<TFMessage>,
+    /// Written once; latched (transient local), so it must live as long as the node.
+    tf_static: Publisher<TFMessage>,
     robots: Vec<RobotIo>,
 }
 
@@ -100,6 +104,8 @@ fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsErr
     let clock = shared::publisher(&mut node, "/", "clock", &qos)?;
     let status = shared::publisher(&mut node, "/swarm", "status", &qos)?;
     let markers = shared::publisher(&mut node, "/swarm", "markers", &qos)?;
+    let tf = shared::publisher(&mut node, "/", "tf", &qos)?;
+    let tf_static = shared::publisher(&mut node, "/", "tf_static", &shared::latched())?;
     let mut robots = Vec::with_capacity(settings.robots());
     for i in 0..settings.robots() {
         let ns = settings.namespace(i);
@@ -125,6 +131,8 @@ fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsErr
         clock,
         status,
         markers,
+        tf,
+        tf_static,
         robots,
     })
 }
@@ -140,6 +148,7 @@ fn refresh_links(links: &mut Links, context: &Context, e: &Endpoints) {
     links.refresh(
         |i| e.robots[i].cmd_vel.get_publisher_count(&e.node) > 0,
         |i, t| e.robots[i].subscription_count(&e.node, t),
+        e.tf.get_subscription_count(&e.node),
         writers
             .iter()
             .map(|w| &w.publication_topic_data)
@@ -256,6 +265,13 @@ pub async fn run(
         );
     }
     let mut e = endpoints(&context, &settings)?;
+    let frames: Vec<RobotFrames> = e.robots.iter().map(|r| r.frames.clone()).collect();
+    if let Err(err) = e
+        .tf_static
+        .publish(convert::tf_static(&settings.world.geometry, &frames))
+    {
+        eprintln!("[epuck_sim] warning: publishing /tf_static: {err:?}");
+    }
     // The spinner follows discovery and matching (ros2-client's counts in `Links`).
     let spinner = e.node.spinner().map_err(dds("spinner"))?;
     tokio::task::spawn_local(async move {
@@ -272,7 +288,7 @@ pub async fn run(
         o.namespace_prefix,
         context.domain_id(),
         o.mode,
-        3 + n * (1 + OUT_TOPICS),
+        5 + n * (1 + OUT_TOPICS),
     );
 
     let mut commands: SelectAll<CommandStream<'_>> = SelectAll::new();
@@ -358,7 +374,14 @@ pub async fn run(
         let t_publish = Instant::now();
         let published_at = now_ns();
         run.refresh_links_if_due(&context, &e);
-        publish_step(&session, &e, &mut run, inverse.as_ref(), rtf.value());
+        publish_step(
+            &session,
+            &e,
+            &frames,
+            &mut run,
+            inverse.as_ref(),
+            rtf.value(),
+        );
         if last_markers.is_none_or(|t| t.elapsed() >= MARKER_PERIOD) {
             if let Err(err) = e.markers.publish(convert::markers(session.world())) {
                 run.failed_write("/swarm/markers", &err);
@@ -532,10 +555,12 @@ fn report_timeout(run: &mut Run<'_>, session: &Session, awaited: usize) {
     }
 }
 
-/// Write `/clock`, every read per-robot topic and `/swarm/status` for the current step.
+/// Write `/clock`, `/tf`, every read per-robot topic and `/swarm/status` for the current
+/// step (`frames[i]`: robot `i`'s frames).
 fn publish_step(
     session: &Session,
     e: &Endpoints,
+    frames: &[RobotFrames],
     run: &mut Run<'_>,
     inverse: Option<&IrInverse>,
     rtf: f64,
@@ -543,6 +568,11 @@ fn publish_step(
     let world = session.world();
     if let Err(err) = e.clock.publish(convert::clock(world)) {
         run.failed_write("/clock", &err);
+    }
+    if run.links.tf_wanted()
+        && let Err(err) = e.tf.publish(convert::tf(world, frames))
+    {
+        run.failed_write("/tf", &err);
     }
     for (i, r) in e.robots.iter().enumerate() {
         if run.links.wanted(i, OutTopic::Odom)

@@ -18,6 +18,8 @@
 //! | `/clock` | rosgraph_msgs/Clock | out | sim time of the current step |
 //! | `/swarm/status` | epuck_interfaces/SwarmStatus | out | iteration, evaluation, targets found (group fitness), sim time, real-time factor |
 //! | `/swarm/markers` | visualization_msgs/MarkerArray | out, 10 Hz wall | arena, robots, headings, targets (frame `odom`) |
+//! | `/tf` | tf2_msgs/TFMessage | out | every robot's `odom → <ns>/base_link` at its `odom` pose, one message per step (while read) |
+//! | `/tf_static` | tf2_msgs/TFMessage | out, latched | every robot's `<ns>/base_link → <ns>/ps0..ps7` at the IR sensors' mounts (transient local, once) |
 //! | `<ns>/odom` | nav_msgs/Odometry | out | ground-truth pose in frame `odom` (the arena), body twist, child frame `<ns>/base_link` |
 //! | `<ns>/intensity` | sensor_msgs/Illuminance | out | `illuminance` = perceived emission intensity (§4.1) |
 //! | `<ns>/ps0`..`ps7` | sensor_msgs/Range | out | IR proximity as a distance from the sensor (INFRARED; `+inf` = nothing in range) |
@@ -25,7 +27,10 @@
 //! | `<ns>/observation` | epuck_interfaces/Observation | out | all of the above in one message, unrounded (raw IR values): what a search node reads |
 //! | `<ns>/cmd_vel` | geometry_msgs/Twist | in | `linear.x`, `angular.z`; non-finite commands rejected |
 //!
-//! Every message of a step carries the step's sim time as its stamp. A per-robot topic is
+//! Every message of a step carries the step's sim time as its stamp, and every `frame_id`
+//! is in the TF tree (REP 105, one tree for the swarm, robots told apart by the frame
+//! prefix `<ns>/` without the leading `/`: `odom` → `epuck_7/base_link` → `epuck_7/ps3`;
+//! [`core::convert`]). A per-robot topic is
 //! written only while discovery shows a reader for it (checked every 100 ms; a new reader
 //! misses at most that much), because writing 600 unread topics per step costs the loop
 //! more than the world does; `--publish-unread` writes them all.

@@ -10,11 +10,12 @@ use epuck_interfaces::msg::epuck::{NeighbourReading, Observation, RelativeLocali
 use epuck_interfaces::msg::nav_msgs::Odometry;
 use epuck_interfaces::msg::sensor_msgs::{Illuminance, Range};
 use epuck_interfaces::msg::std_msgs::Header;
-use epuck_interfaces::robot::{PROXIMITY_SENSORS, Pose2, wrap_angle};
+use epuck_interfaces::msg::tf2_msgs::TFMessage;
+use epuck_interfaces::robot::{EpuckGeometry, PROXIMITY_SENSORS, Pose2, wrap_angle};
 use serde::Serialize;
 
 use crate::ProximityConfig;
-use crate::node::core::convert::range_to_raw;
+use crate::node::core::convert::{RobotFrames, body_transform, range_to_raw, tf_static};
 
 /// What the relay refuses (logged and counted by the shell; the relay goes on).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -55,6 +56,8 @@ struct Stamped<T> {
 /// Assembles observations from the e-puck's sensor topics.
 #[derive(Debug, Clone)]
 pub struct RelayCore {
+    /// The robot's frames in the swarm's TF tree (`<ns>/base_link`, `<ns>/ps<k>`).
+    frames: RobotFrames,
     table: ProximityConfig,
     origin: Pose2,
     max_age_s: f64,
@@ -73,12 +76,15 @@ fn stamp_s(header: &Header, what: &'static str) -> Result<f64, Rejection> {
 }
 
 impl RelayCore {
-    /// `table`: the IR response used to turn `ps<k>` ranges back into raw values (the
-    /// controller's obstacle threshold is in raw units); `origin`: the pose of the
-    /// odometry frame in the arena frame (a real robot's odometry starts at its own
-    /// power-on pose); `max_age_s`: how much older than the pose a reading may be.
-    pub fn new(table: ProximityConfig, origin: Pose2, max_age_s: f64) -> Self {
+    /// `frames`: the robot's frames in the swarm's TF tree (its observations are stamped
+    /// with its `<ns>/base_link`, whatever frames the driver uses); `table`: the IR response
+    /// used to turn `ps<k>` ranges back into raw values (the controller's obstacle
+    /// threshold is in raw units); `origin`: the pose of the odometry frame in the arena
+    /// frame (a real robot's odometry starts at its own power-on pose); `max_age_s`: how
+    /// much older than the pose a reading may be.
+    pub fn new(frames: RobotFrames, table: ProximityConfig, origin: Pose2, max_age_s: f64) -> Self {
         Self {
+            frames,
             table,
             origin,
             max_age_s,
@@ -197,7 +203,7 @@ impl RelayCore {
         let pose = self.in_arena(local);
         self.counters.observations += 1;
         Ok(Some(Observation {
-            header: Header::new(msg.header.stamp, msg.child_frame_id.clone()),
+            header: Header::new(msg.header.stamp, self.frames.base_link.clone()),
             x_m: pose.x_m,
             y_m: pose.y_m,
             heading_rad: pose.heading_rad,
@@ -205,6 +211,25 @@ impl RelayCore {
             proximity: proximity.map(|p| p.value),
             neighbours,
         }))
+    }
+
+    /// The robot in the swarm's TF tree at `obs`, an observation this core made:
+    /// `odom → <ns>/base_link` at the observation's pose and stamp (`/tf`).
+    pub fn transform(&self, obs: &Observation) -> TFMessage {
+        let pose = Pose2 {
+            x_m: obs.x_m,
+            y_m: obs.y_m,
+            heading_rad: obs.heading_rad,
+        };
+        TFMessage {
+            transforms: vec![body_transform(obs.header.stamp, &self.frames, pose)],
+        }
+    }
+
+    /// The robot's sensors in the swarm's TF tree (`/tf_static`): `<ns>/base_link →
+    /// <ns>/ps<k>` at `geometry`'s mounts, as the simulator publishes them.
+    pub fn static_transforms(&self, geometry: &EpuckGeometry) -> TFMessage {
+        tf_static(geometry, [&self.frames])
     }
 
     /// An odometry pose in the arena frame.
@@ -227,14 +252,19 @@ mod tests {
 
     use super::*;
 
+    /// As the real e-puck driver stamps its messages: frames without a robot prefix.
     fn header(t: f64) -> Header {
-        Header::new(Time::from_secs_f64(t), "epuck_2/base_link")
+        Header::new(Time::from_secs_f64(t), "base_link")
+    }
+
+    fn frames() -> RobotFrames {
+        RobotFrames::new("/epuck_2")
     }
 
     fn odom(t: f64, x: f64, y: f64, yaw: f64) -> Odometry {
         Odometry::from_pose2(
-            header(t),
-            "epuck_2/base_link",
+            Header::new(Time::from_secs_f64(t), "odom"),
+            "base_link",
             Pose2 {
                 x_m: x,
                 y_m: y,
@@ -272,7 +302,7 @@ mod tests {
     #[test]
     fn waits_for_every_sensor_then_relays_the_latest_readings() {
         let table = ProximityConfig::default();
-        let mut core = RelayCore::new(table.clone(), Pose2::default(), 0.5);
+        let mut core = RelayCore::new(frames(), table.clone(), Pose2::default(), 0.5);
         assert_eq!(core.on_odometry(&odom(1.0, 0.1, 0.2, 0.3)), Ok(None));
         ready(&mut core, 1.0);
         let obs = core
@@ -293,7 +323,7 @@ mod tests {
 
     #[test]
     fn stale_sensors_skip_the_step_and_old_neighbours_are_dropped() {
-        let mut core = RelayCore::new(ProximityConfig::default(), Pose2::default(), 0.5);
+        let mut core = RelayCore::new(frames(), ProximityConfig::default(), Pose2::default(), 0.5);
         ready(&mut core, 1.0);
         let seen = RelativeLocalisation {
             header: header(1.0),
@@ -330,7 +360,7 @@ mod tests {
 
     #[test]
     fn bad_readings_are_refused_and_keep_the_last_good_one() {
-        let mut core = RelayCore::new(ProximityConfig::default(), Pose2::default(), 0.5);
+        let mut core = RelayCore::new(frames(), ProximityConfig::default(), Pose2::default(), 0.5);
         ready(&mut core, 1.0);
         assert_eq!(
             core.on_range(3, &range(1.0, f32::NAN)),
@@ -381,7 +411,7 @@ mod tests {
             y_m: 2.0,
             heading_rad: FRAC_PI_2,
         };
-        let mut core = RelayCore::new(ProximityConfig::default(), origin, 0.5);
+        let mut core = RelayCore::new(frames(), ProximityConfig::default(), origin, 0.5);
         ready(&mut core, 0.0);
         let obs = core
             .on_odometry(&odom(0.0, 0.5, 0.0, FRAC_PI_2))
@@ -390,5 +420,18 @@ mod tests {
         assert!((obs.x_m - 1.0).abs() < 1e-12);
         assert!((obs.y_m - 2.5).abs() < 1e-12);
         assert!((obs.heading_rad - std::f64::consts::PI).abs() < 1e-12);
+        // The robot in the swarm's TF tree: where its observation says, under its prefix.
+        assert_eq!(obs.header.frame_id, "epuck_2/base_link");
+        let tf = core.transform(&obs);
+        let t = &tf.transforms[0];
+        assert_eq!(t.header.frame_id, "odom");
+        assert_eq!(t.child_frame_id, "epuck_2/base_link");
+        assert_eq!(t.header.stamp, obs.header.stamp);
+        assert!((t.transform.translation.x - 1.0).abs() < 1e-12);
+        assert!((t.transform.translation.y - 2.5).abs() < 1e-12);
+        assert!((t.transform.rotation.yaw().unwrap() - std::f64::consts::PI).abs() < 1e-12);
+        let s = core.static_transforms(&EpuckGeometry::default());
+        assert_eq!(s.transforms.len(), PROXIMITY_SENSORS);
+        assert_eq!(s.transforms[7].child_frame_id, "epuck_2/ps7");
     }
 }

@@ -5,6 +5,7 @@ use epuck_interfaces::dds::{self as shared, DdsError, WarnCounter, dds};
 use epuck_interfaces::msg::epuck::{Observation, RelativeLocalisation};
 use epuck_interfaces::msg::nav_msgs::Odometry;
 use epuck_interfaces::msg::sensor_msgs::{Illuminance, Range};
+use epuck_interfaces::msg::tf2_msgs::TFMessage;
 use epuck_interfaces::robot::PROXIMITY_SENSORS;
 use futures::StreamExt;
 use ros2_client::{Context, NodeName, NodeOptions};
@@ -13,6 +14,7 @@ use tokio::sync::watch;
 
 use super::core::{RelayCore, RelayCounters};
 use super::settings::{NODE_NAME, Settings};
+use crate::node::core::convert::RobotFrames;
 
 /// What the relay did, printed at exit.
 #[derive(Debug, Clone, Default, Serialize)]
@@ -58,14 +60,23 @@ pub async fn run(
         &input,
     )?;
 
+    let core_frames = RobotFrames::new(ns);
     let mut core = RelayCore::new(
+        core_frames,
         settings.proximity.clone(),
         settings.odom_origin,
         settings.max_age_s,
     );
+    // The robot in the swarm's TF tree, as the simulator publishes a simulated one.
+    let tf = shared::publisher::<TFMessage>(&mut node, "/", "tf", &shared::reliable(DEPTH))?;
+    let tf_static =
+        shared::publisher::<TFMessage>(&mut node, "/", "tf_static", &shared::latched())?;
     let mut malformed = WarnCounter::default();
     let mut rejected = WarnCounter::default();
     let mut write = WarnCounter::default();
+    if let Err(e) = tf_static.publish(core.static_transforms(&settings.geometry)) {
+        write.warn(&who, || format!("/tf_static: {e:?}"));
+    }
     let mut odom_stream = Box::pin(odom.async_stream());
     let mut ps_stream = futures::stream::select_all(
         ps.iter()
@@ -111,6 +122,9 @@ pub async fn run(
             Some(item) = odom_stream.next() => match item {
                 Ok((msg, _)) => match core.on_odometry(&msg) {
                     Ok(Some(obs)) => {
+                        if let Err(e) = tf.publish(core.transform(&obs)) {
+                            write.warn(&who, || format!("/tf: {e:?}"));
+                        }
                         if let Err(e) = observation.publish(obs) {
                             write.warn(&who, || format!("observation: {e:?}"));
                         }

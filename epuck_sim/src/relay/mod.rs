@@ -12,7 +12,16 @@
 //! | `ps0`..`ps7` | sensor_msgs/Range | in | IR proximity as a distance; turned back into raw values through `world.proximity` (the controller's obstacle threshold is in raw units) |
 //! | `intensity` (`--intensity-topic`) | sensor_msgs/Illuminance | in | perceived emission intensity (on a real robot: whatever sensor measures the targets' signal) |
 //! | `relative_localisation` | epuck_interfaces/RelativeLocalisation | in, optional | range-and-bearing board; without it the robot searches without neighbours |
-//! | `observation` | epuck_interfaces/Observation | out | pose (in the arena frame, `--odom-origin`), intensity, raw IR, neighbours; stamped with the odometry's stamp |
+//! | `observation` | epuck_interfaces/Observation | out | pose (in the arena frame, `--odom-origin`), intensity, raw IR, neighbours; stamped with the odometry's stamp, frame `<ns>/base_link` |
+//! | `/tf` | tf2_msgs/TFMessage | out | `odom → <ns>/base_link` at the observation's pose and stamp, one per observation |
+//! | `/tf_static` | tf2_msgs/TFMessage | out, latched | `<ns>/base_link → <ns>/ps0..ps7` at `world.geometry`'s sensor mounts |
+//!
+//! TF: the relay puts the real robot into the swarm's one TF tree as the simulator puts a
+//! simulated one (`odom` is the arena frame, robots' frames carry their namespace as a
+//! prefix). The driver's own TF (`odom → base_link`, `base_link → ps<k>`, no prefix, on
+//! `/tf`) would collide between robots: run each driver with its TF in its namespace
+//! (`--ros-args -r __ns:=/epuck_7 -r /tf:=tf -r /tf_static:=tf_static`, as Nav2
+//! multi-robot set-ups do), where its frames stay usable per robot (README, "TF").
 //!
 //! Readers are best effort (they match reliable and sensor-data publishers); the writer is
 //! reliable, as the search node reads it. Invalid readings (NaN ranges, non-finite

@@ -5,7 +5,7 @@ use clap::Parser;
 use epuck_interfaces::config::ExperimentConfig;
 use epuck_interfaces::config::args::ExperimentArgs;
 use epuck_interfaces::naming;
-use epuck_interfaces::robot::Pose2;
+use epuck_interfaces::robot::{EpuckGeometry, Pose2};
 use epuck_interfaces::ros_args::{RobotArgs, RosArgs};
 use serde::Serialize;
 
@@ -53,6 +53,8 @@ pub struct Settings {
     pub namespace: String,
     /// The experiment's IR response table (`world.proximity`).
     pub proximity: ProximityConfig,
+    /// The experiment's robot (`world.geometry`): where the sensors' frames are.
+    pub geometry: EpuckGeometry,
     /// `(namespace, base name)` of the intensity topic.
     pub intensity_topic: (String, String),
     pub odom_origin: Pose2,
@@ -117,6 +119,7 @@ impl Settings {
             intensity_topic: topic_in(&namespace, &args.intensity_topic)?,
             namespace,
             proximity: experiment.world.proximity.clone(),
+            geometry: experiment.world.geometry.clone(),
             odom_origin: parse_origin(&args.odom_origin)?,
             max_age_s: args.max_age_s,
             domain_id,

@@ -1,10 +1,12 @@
 //! `geometry_msgs`: `Vector3`, `Twist`, `Point`, `Quaternion`, `Pose`, `PoseWithCovariance`,
-//! `TwistWithCovariance`, and their conversions to the e-puck control interface.
+//! `TwistWithCovariance`, `Transform`, `TransformStamped`, and their conversions to the
+//! e-puck control interface.
 
 use serde::{Deserialize, Serialize};
 use serde_big_array::BigArray;
 
 use super::ros_message_type;
+use super::std_msgs::Header;
 use crate::robot::{VelocityCommand, wrap_angle};
 
 /// `geometry_msgs/Vector3`: a free vector.
@@ -164,6 +166,37 @@ impl Default for TwistWithCovariance {
         }
     }
 }
+
+/// `geometry_msgs/Transform`: the pose of a child frame in its parent frame.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Transform {
+    pub translation: Vector3,
+    pub rotation: Quaternion,
+}
+
+impl Transform {
+    /// A planar transform: `(x_m, y_m)` and a rotation of `yaw_rad` about +z.
+    pub fn planar(x_m: f64, y_m: f64, yaw_rad: f64) -> Self {
+        Self {
+            translation: Vector3::new(x_m, y_m, 0.0),
+            rotation: Quaternion::from_yaw(yaw_rad),
+        }
+    }
+}
+
+/// `geometry_msgs/TransformStamped`: `transform` is the pose of `child_frame_id` in
+/// `header.frame_id` at `header.stamp` (what `/tf` and `/tf_static` carry).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct TransformStamped {
+    pub header: Header,
+    pub child_frame_id: String,
+    pub transform: Transform,
+}
+
+ros_message_type!(
+    Transform => "geometry_msgs",
+    TransformStamped => "geometry_msgs",
+);
 
 ros_message_type!(
     Vector3 => "geometry_msgs",

@@ -36,7 +36,7 @@
 //!
 //! The Rust struct names are the ROS names; modules are the ROS packages: [`builtin_interfaces`],
 //! [`std_msgs`], [`rosgraph_msgs`], [`geometry_msgs`], [`nav_msgs`], [`sensor_msgs`],
-//! [`visualization_msgs`] (standard, ROS 2 Jazzy definitions) and [`epuck`] (ours, ROS
+//! [`tf2_msgs`], [`visualization_msgs`] (standard, ROS 2 Jazzy definitions) and [`epuck`] (ours, ROS
 //! package `epuck_interfaces`, defined in `interfaces/msg/*.msg`). [`layout`] describes any of
 //! them as ROS field names and types (used by the tests; usable for run-time checks).
 
@@ -48,6 +48,7 @@ pub mod nav_msgs;
 pub mod rosgraph_msgs;
 pub mod sensor_msgs;
 pub mod std_msgs;
+pub mod tf2_msgs;
 pub mod visualization_msgs;
 
 /// The ROS package and type name of a message type, for ros2-client's
@@ -90,12 +91,14 @@ pub const TYPE_NAMES: &[(&str, &str)] = {
         SwarmStatus,
     };
     use geometry_msgs::{
-        Point, Pose, PoseWithCovariance, Quaternion, Twist, TwistWithCovariance, Vector3,
+        Point, Pose, PoseWithCovariance, Quaternion, Transform, TransformStamped, Twist,
+        TwistWithCovariance, Vector3,
     };
     use nav_msgs::Odometry;
     use rosgraph_msgs::Clock;
     use sensor_msgs::{CompressedImage, Illuminance, LaserScan, Range};
     use std_msgs::{ColorRGBA, Header};
+    use tf2_msgs::TFMessage;
     use visualization_msgs::{Marker, MarkerArray, MeshFile, UVCoordinate};
     macro_rules! names {
         ($($ty:ident),* $(,)?) => { &[$(($ty::PACKAGE, $ty::NAME)),*] };
@@ -113,6 +116,9 @@ pub const TYPE_NAMES: &[(&str, &str)] = {
         Pose,
         PoseWithCovariance,
         TwistWithCovariance,
+        Transform,
+        TransformStamped,
+        TFMessage,
         Odometry,
         Range,
         Illuminance,

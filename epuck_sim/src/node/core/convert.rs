@@ -1,23 +1,32 @@
 //! World state → ROS 2 messages, and `cmd_vel` → velocity command: small pure functions,
 //! unit-tested without DDS.
 //!
-//! Frames: the simulator's odometry is ground truth in the arena frame (origin at the
-//! arena's corner, walls at x = 0, x = width, y = 0, y = height), which all simulated
-//! robots share, so `odom` is one frame called `odom`; each robot's body is
+//! Frames (REP 105, one TF tree on `/tf` and `/tf_static` for the whole swarm, robots told
+//! apart by a frame prefix): the simulator's odometry is ground truth in the arena frame
+//! (origin at the arena's corner, walls at x = 0, x = width, y = 0, y = height), which all
+//! simulated robots share, so `odom` is one frame called `odom`; each robot's body is
 //! `<ns>/base_link` and its IR sensors `<ns>/ps0`..`<ns>/ps7`, with `<ns>` the robot's
-//! namespace without the leading `/` (e.g. `epuck_7/base_link`).
+//! namespace without the leading `/` (e.g. `epuck_7/base_link`). `/tf` carries every
+//! robot's `odom → <ns>/base_link` each step ([`tf`]), `/tf_static` the sensors'
+//! `<ns>/base_link → <ns>/ps<k>` once ([`tf_static`]); the relay publishes a real robot
+//! into the same tree.
 
 use epuck_interfaces::msg::builtin_interfaces::{Duration as RosDuration, Time};
 use epuck_interfaces::msg::epuck::{
     NeighbourReading, Observation, RelativeLocalisation, SwarmStatus,
 };
-use epuck_interfaces::msg::geometry_msgs::{Point, Pose, Quaternion, Twist, Vector3};
+use epuck_interfaces::msg::geometry_msgs::{
+    Point, Pose, Quaternion, Transform, TransformStamped, Twist, Vector3,
+};
 use epuck_interfaces::msg::nav_msgs::Odometry;
 use epuck_interfaces::msg::rosgraph_msgs::Clock;
 use epuck_interfaces::msg::sensor_msgs::{Illuminance, Range};
 use epuck_interfaces::msg::std_msgs::{ColorRGBA, Header};
+use epuck_interfaces::msg::tf2_msgs::TFMessage;
 use epuck_interfaces::msg::visualization_msgs::{Marker, MarkerArray};
-use epuck_interfaces::robot::{PROXIMITY_SENSORS, VelocityCommand, wrap_angle};
+use epuck_interfaces::robot::{
+    EpuckGeometry, PROXIMITY_SENSORS, Pose2, VelocityCommand, wrap_angle,
+};
 
 use super::lockstep::TwistError;
 use super::session::Session;
@@ -74,6 +83,52 @@ pub fn odometry(world: &World, i: usize, frames: &RobotFrames) -> Odometry {
         world.pose(i),
         geometry.twist(world.wheel_speeds(i)),
     )
+}
+
+/// Robot `frames`' body at `pose` in the `odom` (arena) frame: the moving transform
+/// `odom → <ns>/base_link`.
+pub fn body_transform(stamp: Time, frames: &RobotFrames, pose: Pose2) -> TransformStamped {
+    TransformStamped {
+        header: Header::new(stamp, ODOM_FRAME),
+        child_frame_id: frames.base_link.clone(),
+        transform: Transform::planar(pose.x_m, pose.y_m, pose.heading_rad),
+    }
+}
+
+/// `/tf` of the current step: every robot's `odom → <ns>/base_link` at the pose its `odom`
+/// message carries, stamped with the step's sim time. `frames[i]` are robot `i`'s.
+pub fn tf(world: &World, frames: &[RobotFrames]) -> TFMessage {
+    let stamp = sim_time(world);
+    TFMessage {
+        transforms: frames
+            .iter()
+            .enumerate()
+            .map(|(i, f)| body_transform(stamp, f, world.pose(i)))
+            .collect(),
+    }
+}
+
+/// `/tf_static`: for each robot of `frames`, `<ns>/base_link → <ns>/ps<k>` at the IR
+/// sensors' mounting poses (`proximity_mount_radius_m` from the centre at
+/// `proximity_angles_rad`, x axis along the beam as REP 117 wants for a `Range`), in one
+/// message (latched: a late TF listener gets them all). Static transforms have no time;
+/// the stamp is 0.
+pub fn tf_static<'a>(
+    geometry: &EpuckGeometry,
+    frames: impl IntoIterator<Item = &'a RobotFrames>,
+) -> TFMessage {
+    let r = geometry.proximity_mount_radius_m;
+    let mut transforms = Vec::new();
+    for f in frames {
+        for (ps, &a) in f.ps.iter().zip(&geometry.proximity_angles_rad) {
+            transforms.push(TransformStamped {
+                header: Header::new(Time::default(), f.base_link.clone()),
+                child_frame_id: ps.clone(),
+                transform: Transform::planar(r * a.cos(), r * a.sin(), a),
+            });
+        }
+    }
+    TFMessage { transforms }
 }
 
 /// `intensity` of robot `i`: `illuminance` is the perceived emission intensity of §4.1
@@ -365,6 +420,53 @@ mod tests {
         }
         assert_eq!(sim_time(&w), Time::new(120, 0));
         assert_eq!(clock(&w).clock, Time::new(120, 0));
+    }
+
+    #[test]
+    fn tf_carries_each_robot_at_its_odometry_pose_and_the_sensors_at_their_mounts() {
+        let mut w = world(3, 7);
+        let spin = VelocityCommand {
+            linear_m_s: 0.1,
+            angular_rad_s: 1.0,
+        };
+        for _ in 0..20 {
+            w.step(&[spin; 3]).unwrap();
+        }
+        let frames: Vec<RobotFrames> = (0..3)
+            .map(|i| RobotFrames::new(&format!("/epuck_{i}")))
+            .collect();
+        let m = tf(&w, &frames);
+        assert_eq!(m.transforms.len(), 3);
+        for (i, t) in m.transforms.iter().enumerate() {
+            let o = odometry(&w, i, &frames[i]);
+            assert_eq!(t.header, o.header, "same stamp, parent frame odom");
+            assert_eq!(t.child_frame_id, o.child_frame_id);
+            let p = &o.pose.pose;
+            assert_eq!(t.transform.translation.x, p.position.x);
+            assert_eq!(t.transform.translation.y, p.position.y);
+            assert_eq!(t.transform.rotation, p.orientation);
+        }
+        let g = EpuckGeometry::default();
+        let s = tf_static(&g, &frames);
+        assert_eq!(s.transforms.len(), 3 * PROXIMITY_SENSORS);
+        let ps3 = &s.transforms[PROXIMITY_SENSORS + 3];
+        assert_eq!(ps3.header.frame_id, "epuck_1/base_link");
+        assert_eq!(ps3.child_frame_id, "epuck_1/ps3");
+        let a = g.proximity_angles_rad[3];
+        assert!((ps3.transform.translation.x - 0.035 * a.cos()).abs() < 1e-15);
+        assert!((ps3.transform.translation.y - 0.035 * a.sin()).abs() < 1e-15);
+        assert!((ps3.transform.rotation.yaw().unwrap() - a).abs() < 1e-12);
+        // Every frame a robot's messages carry is in the tree.
+        let children: Vec<&str> = m
+            .transforms
+            .iter()
+            .chain(&s.transforms)
+            .map(|t| t.child_frame_id.as_str())
+            .collect();
+        for f in &frames {
+            assert!(children.contains(&f.base_link.as_str()));
+            assert!(f.ps.iter().all(|p| children.contains(&p.as_str())));
+        }
     }
 
     #[test]

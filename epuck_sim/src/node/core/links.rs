@@ -58,6 +58,9 @@ impl OutTopic {
     }
 }
 
+/// The DDS name of `/tf`.
+const TF_TOPIC: &str = "rt/tf";
+
 /// A `--wait-for-readers` entry: `topic` (one reader) or `topic:N` (at least N, N ≥ 1).
 pub fn reader_requirement(spec: &str) -> Option<(&str, usize)> {
     match spec.split_once(':') {
@@ -82,6 +85,8 @@ pub struct Links {
     cmd_writer: Vec<bool>,
     /// Readers per robot and topic (the larger of the two sources' counts).
     readers: Vec<[usize; OUT_TOPICS]>,
+    /// Readers of `/tf`.
+    tf_readers: usize,
     publish_unread: bool,
     /// Topics that must have (at least so many) readers for a robot to be connected
     /// (empty: odom or observation).
@@ -109,6 +114,7 @@ impl Links {
             topics,
             cmd_writer: vec![false; robots],
             readers: vec![[0; OUT_TOPICS]; robots],
+            tf_readers: 0,
             publish_unread,
             start_readers: start_readers
                 .iter()
@@ -121,13 +127,15 @@ impl Links {
     }
 
     /// Take a new snapshot. `local_writer(i)` / `local_readers(i, topic)`: what ros2-client
-    /// reports matched for robot `i`'s `cmd_vel` reader and output topics;
-    /// `discovered_cmd_writers`: DDS topic names of the discovered writers a reliable Twist
-    /// reader can match; `discovered_readers`: DDS topic names of every discovered reader.
+    /// reports matched for robot `i`'s `cmd_vel` reader and output topics, `local_tf` for
+    /// `/tf`; `discovered_cmd_writers`: DDS topic names of the discovered writers a reliable
+    /// Twist reader can match; `discovered_readers`: DDS topic names of every discovered
+    /// reader.
     pub fn refresh<'a>(
         &mut self,
         local_writer: impl Fn(usize) -> bool,
         local_readers: impl Fn(usize, OutTopic) -> usize,
+        local_tf: usize,
         discovered_cmd_writers: impl IntoIterator<Item = &'a str>,
         discovered_readers: impl IntoIterator<Item = &'a str>,
     ) {
@@ -143,11 +151,15 @@ impl Links {
             }
         }
         let mut discovered = vec![[0usize; OUT_TOPICS]; self.readers.len()];
+        let mut tf = 0;
         for name in discovered_readers {
             if let Some(&(i, Some(t))) = self.topics.get(name) {
                 discovered[i][t.index()] += 1;
+            } else if name == TF_TOPIC {
+                tf += 1;
             }
         }
+        self.tf_readers = tf.max(local_tf);
         for (mine, seen) in self.readers.iter_mut().zip(discovered) {
             for (m, s) in mine.iter_mut().zip(seen) {
                 *m = (*m).max(s);
@@ -158,6 +170,11 @@ impl Links {
     /// Does robot `i`'s `cmd_vel` have a writer?
     pub fn has_controller(&self, i: usize) -> bool {
         self.cmd_writer[i]
+    }
+
+    /// Whether `/tf` is to be written this step.
+    pub fn tf_wanted(&self) -> bool {
+        self.publish_unread || self.tf_readers > 0
     }
 
     /// Whether robot `i`'s `topic` is to be written this step.
@@ -197,14 +214,17 @@ mod tests {
         l.refresh(
             |i| i == 0,
             |_, _| 0,
+            0,
             ["rt/epuck_1/cmd_vel", "rt/other/cmd_vel"],
             [
                 "rt/epuck_0/observation",
                 "rt/epuck_0/observation",
                 "rt/epuck_1/observation",
                 "rt/epuck_2/ps3",
+                "rt/tf",
             ],
         );
+        assert!(l.tf_wanted());
         assert!(l.has_controller(0) && l.has_controller(1) && !l.has_controller(2));
         assert!(l.wanted(0, OutTopic::Observation) && !l.wanted(0, OutTopic::Odom));
         assert!(l.wanted(2, OutTopic::Ps(3)) && !l.wanted(2, OutTopic::Ps(2)));
@@ -214,9 +234,11 @@ mod tests {
         l.refresh(
             |_| true,
             |i, t| usize::from(i == 1 && t == OutTopic::Observation) * 2,
+            0,
             [],
             [],
         );
+        assert!(!l.tf_wanted());
         assert_eq!(l.connected(&board), 1);
         assert!(
             !l.wanted(0, OutTopic::Observation),
