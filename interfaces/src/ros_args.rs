@@ -136,6 +136,22 @@ impl RosArgs {
         }
     }
 
+    /// For a node with no ROS parameters (its settings are flags and the experiment's
+    /// file): refuse any parameter for `namespace`/`node` but `use_sim_time`, which changes
+    /// nothing (our nodes run on the stamps of what they read), rather than ignore it.
+    pub fn refuse_parameters(&self, namespace: &str, node: &str, exe: &str) -> Result<(), String> {
+        match self
+            .parameters(namespace, node)?
+            .into_iter()
+            .find(|(name, _)| name != "use_sim_time")
+        {
+            Some((name, _)) => Err(format!(
+                "{exe} has no ROS parameter {name:?}: use its flags or --config"
+            )),
+            None => Ok(()),
+        }
+    }
+
     /// Refuse a `__node` remap to another name than the node's own.
     pub fn check_node_name(&self, name: &str) -> Result<(), String> {
         match &self.node_name {

@@ -325,13 +325,7 @@ impl Settings {
                         /<prefix>_<i>: --namespace-prefix)"
                 .into());
         }
-        for (name, _) in ros.parameters("/", NODE_NAME)? {
-            if name != "use_sim_time" {
-                return Err(format!(
-                    "epuck_sim_node has no ROS parameter {name:?}: use its flags or --config"
-                ));
-            }
-        }
+        ros.refuse_parameters("/", NODE_NAME, "epuck_sim_node")?;
         let experiment = args.experiment.load().map_err(|e| e.to_string())?;
         Self::new(
             &experiment,

@@ -139,13 +139,7 @@ impl Settings {
         ros.check_node_name(NODE_NAME)?;
         s.namespace = ros.namespace_or(&s.namespace);
         s.intensity_topic = topic_in(&s.namespace, &args.intensity_topic)?;
-        for (name, _) in ros.parameters(&s.namespace, NODE_NAME)? {
-            if name != "use_sim_time" {
-                return Err(format!(
-                    "epuck_relay_node has no ROS parameter {name:?}: use its flags"
-                ));
-            }
-        }
+        ros.refuse_parameters(&s.namespace, NODE_NAME, "epuck_relay_node")?;
         Ok(s)
     }
 }

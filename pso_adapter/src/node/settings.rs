@@ -151,13 +151,7 @@ impl Settings {
         )?;
         ros.check_node_name(NODE_NAME)?;
         s.namespace = ros.namespace_or(&s.namespace);
-        for (name, _) in ros.parameters(&s.namespace, NODE_NAME)? {
-            if name != "use_sim_time" {
-                return Err(format!(
-                    "pso_adapter_node has no ROS parameter {name:?}: use its flags or --config"
-                ));
-            }
-        }
+        ros.refuse_parameters(&s.namespace, NODE_NAME, "pso_adapter_node")?;
         Ok(s)
     }
 }
