@@ -28,7 +28,7 @@ use tokio::sync::watch;
 use super::core::convert::{self, IrInverse, RobotFrames};
 use super::core::links::{Links, OUT_TOPICS, OutTopic};
 use super::core::lockstep::{CommandBoard, Received};
-use super::core::session::Session;
+use super::core::session::{Session, StepEvents};
 use super::core::{RealTimeFactor, Summary, is_answer};
 use super::settings::{Mode, NODE_NAME, Settings};
 
@@ -163,74 +163,6 @@ fn refresh_links(links: &mut Links, context: &Context, e: &Endpoints) {
     );
 }
 
-type CommandStream<'a> =
-    Pin<Box<dyn Stream<Item = (usize, ReadResult<(Twist, MessageInfo)>)> + 'a>>;
-
-/// The loop's mutable state besides the world.
-struct Run<'a> {
-    settings: &'a Settings,
-    board: CommandBoard,
-    links: Links,
-    links_at: Option<Instant>,
-    summary: Summary,
-    malformed: WarnCounter,
-    rejected: WarnCounter,
-    write: WarnCounter,
-}
-
-impl Run<'_> {
-    fn refresh_links_if_due(&mut self, context: &Context, e: &Endpoints) {
-        if self.links_at.is_none_or(|t| t.elapsed() >= LINKS_PERIOD) {
-            refresh_links(&mut self.links, context, e);
-            self.links_at = Some(Instant::now());
-        }
-    }
-
-    /// One received `cmd_vel` sample of robot `i`.
-    fn on_command(
-        &mut self,
-        (i, item): (usize, ReadResult<(Twist, MessageInfo)>),
-        published_at: Option<i64>,
-    ) {
-        let who = "epuck_sim";
-        match item {
-            Ok((twist, info)) => {
-                let sent = info.source_timestamp().map(|t| t.to_nanos());
-                let fresh = is_answer(self.settings.options.answers_by, published_at, sent);
-                let result = convert::command_from_twist(&twist);
-                if let Received::Rejected(e) = self.board.offer(i, result, fresh) {
-                    let ns = self.settings.namespace(i);
-                    self.rejected.warn(who, || {
-                        format!(
-                            "{ns}/cmd_vel rejected ({e}): linear.x = {}, angular.z = {}; the \
-                             robot keeps its last command",
-                            twist.linear.x, twist.angular.z
-                        )
-                    });
-                }
-            }
-            Err(e) => {
-                let ns = self.settings.namespace(i);
-                self.malformed.warn(who, || {
-                    format!("{ns}/cmd_vel: unreadable message dropped: {e}")
-                });
-            }
-        }
-    }
-
-    fn failed_write(&mut self, what: &str, e: &dyn std::fmt::Debug) {
-        self.write
-            .warn("epuck_sim", || format!("publishing {what}: {e:?}"));
-    }
-}
-
-/// Wall clock as ns since the epoch, the unit of DDS source timestamps.
-fn now_ns() -> i64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
-}
-
 /// Run the node in `context` until `settings.steps` steps are done or `stop` turns true.
 /// Needs a tokio `LocalSet` ([`shared::block_on_local`]). `ready` is set once every DDS
 /// entity of the node exists (a launcher starts the robots' nodes after that, so endpoints
@@ -290,13 +222,14 @@ pub async fn run(
         o.mode,
         5 + n * (1 + OUT_TOPICS),
     );
-
     let mut commands: SelectAll<CommandStream<'_>> = SelectAll::new();
     for (i, r) in e.robots.iter().enumerate() {
         commands.push(Box::pin(r.cmd_vel.async_stream().map(move |m| (i, m))));
     }
     let mut run = Run {
         settings: &settings,
+        context: &context,
+        e: &e,
         board: CommandBoard::new(n, o.give_up_after_steps),
         links: Links::new(
             n,
@@ -315,147 +248,34 @@ pub async fn run(
         malformed: WarnCounter::default(),
         rejected: WarnCounter::default(),
         write: WarnCounter::default(),
+        started,
     };
-
-    // Start wait: until enough robots are connected. Commands arriving meanwhile are kept.
-    let wait_started = Instant::now();
-    if o.wait_for_robots > 0 {
-        let deadline = wait_started + o.start_timeout;
-        loop {
-            refresh_links(&mut run.links, &context, &e);
-            let c = run.links.connected(&run.board);
-            if c >= o.wait_for_robots {
-                break;
-            }
-            if Instant::now() >= deadline || *stop.borrow() {
-                eprintln!(
-                    "[epuck_sim] warning: only {c} of the {} robots waited for are connected after {:.1} s; starting anyway",
-                    o.wait_for_robots,
-                    o.start_timeout.as_secs_f64()
-                );
-                break;
-            }
-            let tick = tokio::time::sleep(Duration::from_millis(20));
-            tokio::pin!(tick);
-            loop {
-                tokio::select! {
-                    item = commands.next() => match item {
-                        Some(item) => run.on_command(item, None),
-                        None => break,
-                    },
-                    _ = &mut tick => break,
-                }
-            }
-        }
-    }
-    if !o.start_delay.is_zero() {
-        tokio::time::sleep(o.start_delay).await;
-    }
-    run.summary.start_wait_s = wait_started.elapsed().as_secs_f64();
-    refresh_links(&mut run.links, &context, &e);
-    run.links_at = Some(Instant::now());
-    run.summary.connected_at_start = run.links.connected(&run.board);
-    if run.summary.connected_at_start == n {
-        run.summary.all_connected_after_s = Some(started.elapsed().as_secs_f64());
-    }
-    eprintln!(
-        "[epuck_sim] starting with {} of {n} robots connected after {:.2} s",
-        run.summary.connected_at_start,
-        started.elapsed().as_secs_f64()
-    );
+    run.wait_for_robots(&mut commands, &stop).await;
 
     let loop_started = Instant::now();
-    let mut rtf = RealTimeFactor::new(settings.world.control_step_s, loop_started);
-    let mut last_markers: Option<Instant> = None;
-    let mut last_progress = Instant::now();
-    let mut next_tick = Instant::now() + settings.realtime_period;
+    let mut pace = Pace::new(settings.world.control_step_s, settings.realtime_period);
     loop {
         // 1. Publish the observations of the current step.
         let t_publish = Instant::now();
         let published_at = now_ns();
-        run.refresh_links_if_due(&context, &e);
-        publish_step(
-            &session,
-            &e,
-            &frames,
-            &mut run,
-            inverse.as_ref(),
-            rtf.value(),
-        );
-        if last_markers.is_none_or(|t| t.elapsed() >= MARKER_PERIOD) {
-            if let Err(err) = e.markers.publish(convert::markers(session.world())) {
-                run.failed_write("/swarm/markers", &err);
-            }
-            last_markers = Some(Instant::now());
-        }
+        run.refresh_links_if_due();
+        run.publish_step(&session, &frames, inverse.as_ref(), &mut pace);
         let interrupted = *stop.borrow();
         if settings.steps.is_some_and(|s| session.world().steps() >= s) || interrupted {
             run.summary.interrupted = interrupted;
             break;
         }
-
         // 2. Collect commands.
         let t_wait = Instant::now();
         run.summary.publish_s += (t_wait - t_publish).as_secs_f64();
-        let mut awaited = 0;
-        match o.mode {
+        let awaited = match o.mode {
             Mode::Lockstep => {
-                run.refresh_links_if_due(&context, &e);
-                let links = &run.links;
-                run.board.begin_step(|i| links.has_controller(i));
-                awaited = run.board.outstanding();
-                let deadline = tokio::time::Instant::now() + o.lockstep_timeout;
-                while !run.board.complete() {
-                    tokio::select! {
-                        item = commands.next() => match item {
-                            Some(item) => run.on_command(item, Some(published_at)),
-                            None => break,
-                        },
-                        _ = tokio::time::sleep_until(deadline) => {
-                            report_timeout(&mut run, &session, awaited);
-                            break;
-                        }
-                    }
-                }
-                // Let the spinner (discovery, matching) and DDS run even when nobody is
-                // awaited.
-                tokio::task::yield_now().await;
+                run.collect_lockstep(&mut commands, published_at, &session)
+                    .await
             }
-            Mode::Realtime => {
-                run.board.begin_step(|_| false);
-                let tick = tokio::time::sleep_until(next_tick.into());
-                tokio::pin!(tick);
-                loop {
-                    tokio::select! {
-                        item = commands.next() => match item {
-                            Some(item) => run.on_command(item, None),
-                            None => break,
-                        },
-                        _ = &mut tick => break,
-                    }
-                }
-                next_tick += settings.realtime_period;
-                // Fell far behind (suspended, overloaded): do not race to catch up.
-                let now = Instant::now();
-                if next_tick + 10 * settings.realtime_period < now {
-                    next_tick = now + settings.realtime_period;
-                }
-            }
-        }
-        // Anything already received counts for this step too. Read every reader directly:
-        // the merged stream only looks at readers whose waker fired, and this must not
-        // depend on wake-ups.
-        for (i, r) in e.robots.iter().enumerate() {
-            for _ in 0..MAX_DRAIN {
-                let item = match r.cmd_vel.take() {
-                    Ok(Some(m)) => Ok(m),
-                    Ok(None) => break,
-                    Err(err) => Err(err),
-                };
-                run.on_command((i, item), Some(published_at));
-            }
-        }
-
+            Mode::Realtime => run.collect_realtime(&mut commands, &mut pace).await,
+        };
+        run.drain_commands(published_at);
         // 3. Step.
         let t_world = Instant::now();
         run.summary.wait_s += (t_world - t_wait).as_secs_f64();
@@ -463,6 +283,213 @@ pub async fn run(
             .step(run.board.commands())
             .map_err(|err| DdsError::Node(format!("world: {err}")))?;
         run.summary.world_s += t_world.elapsed().as_secs_f64();
+        run.after_step(&session, events, awaited, &mut pace);
+    }
+    let wall = loop_started.elapsed().as_secs_f64();
+    // Keep the writers a moment after the last step: dropping a reliable writer right after
+    // its last write can lose that sample for readers in other processes (the last
+    // intensity sample ends the adapters' last evaluation).
+    if !run.summary.interrupted {
+        tokio::time::sleep(LINGER).await;
+    }
+    drop(commands);
+    Ok(run.finish(&session, wall))
+}
+
+type CommandStream<'a> =
+    Pin<Box<dyn Stream<Item = (usize, ReadResult<(Twist, MessageInfo)>)> + 'a>>;
+
+/// Wall-clock pacing of the loop: the real-time factor, when markers and progress lines are
+/// due, and the real-time mode's next tick.
+struct Pace {
+    rtf: RealTimeFactor,
+    last_markers: Option<Instant>,
+    last_progress: Instant,
+    next_tick: Instant,
+    period: Duration,
+}
+
+impl Pace {
+    fn new(control_step_s: f64, period: Duration) -> Self {
+        let now = Instant::now();
+        Self {
+            rtf: RealTimeFactor::new(control_step_s, now),
+            last_markers: None,
+            last_progress: now,
+            next_tick: now + period,
+            period,
+        }
+    }
+}
+
+/// The loop's state besides the world: the endpoints, who answered and who reads, and the
+/// figures of the summary.
+struct Run<'a> {
+    settings: &'a Settings,
+    context: &'a Context,
+    e: &'a Endpoints,
+    board: CommandBoard,
+    links: Links,
+    links_at: Option<Instant>,
+    summary: Summary,
+    malformed: WarnCounter,
+    rejected: WarnCounter,
+    write: WarnCounter,
+    /// When the node started (the summary's times count from it).
+    started: Instant,
+}
+
+impl Run<'_> {
+    fn refresh_links(&mut self) {
+        refresh_links(&mut self.links, self.context, self.e);
+        self.links_at = Some(Instant::now());
+    }
+
+    fn refresh_links_if_due(&mut self) {
+        if self.links_at.is_none_or(|t| t.elapsed() >= LINKS_PERIOD) {
+            self.refresh_links();
+        }
+    }
+
+    /// Before step 0: until `--wait-for-robots` robots are connected (at most the start
+    /// timeout), then the start delay. Commands arriving meanwhile are kept.
+    async fn wait_for_robots(
+        &mut self,
+        commands: &mut SelectAll<CommandStream<'_>>,
+        stop: &watch::Receiver<bool>,
+    ) {
+        let o = &self.settings.options;
+        let wait_started = Instant::now();
+        if o.wait_for_robots > 0 {
+            let deadline = wait_started + o.start_timeout;
+            loop {
+                self.refresh_links();
+                let c = self.links.connected(&self.board);
+                if c >= o.wait_for_robots {
+                    break;
+                }
+                if Instant::now() >= deadline || *stop.borrow() {
+                    eprintln!(
+                        "[epuck_sim] warning: only {c} of the {} robots waited for are connected after {:.1} s; starting anyway",
+                        o.wait_for_robots,
+                        o.start_timeout.as_secs_f64()
+                    );
+                    break;
+                }
+                let tick = tokio::time::sleep(Duration::from_millis(20));
+                tokio::pin!(tick);
+                loop {
+                    tokio::select! {
+                        item = commands.next() => match item {
+                            Some(item) => self.on_command(item, None),
+                            None => break,
+                        },
+                        _ = &mut tick => break,
+                    }
+                }
+            }
+        }
+        if !o.start_delay.is_zero() {
+            tokio::time::sleep(o.start_delay).await;
+        }
+        self.summary.start_wait_s = wait_started.elapsed().as_secs_f64();
+        self.refresh_links();
+        self.summary.connected_at_start = self.links.connected(&self.board);
+        if self.summary.connected_at_start == self.settings.robots() {
+            self.summary.all_connected_after_s = Some(self.started.elapsed().as_secs_f64());
+        }
+        eprintln!(
+            "[epuck_sim] starting with {} of {} robots connected after {:.2} s",
+            self.summary.connected_at_start,
+            self.settings.robots(),
+            self.started.elapsed().as_secs_f64()
+        );
+    }
+
+    /// Lockstep: wait until every awaited robot answered the step published at
+    /// `published_at`, or the lockstep timeout. Returns how many robots were awaited.
+    async fn collect_lockstep(
+        &mut self,
+        commands: &mut SelectAll<CommandStream<'_>>,
+        published_at: i64,
+        session: &Session,
+    ) -> usize {
+        self.refresh_links_if_due();
+        let links = &self.links;
+        self.board.begin_step(|i| links.has_controller(i));
+        let awaited = self.board.outstanding();
+        let deadline = tokio::time::Instant::now() + self.settings.options.lockstep_timeout;
+        while !self.board.complete() {
+            tokio::select! {
+                item = commands.next() => match item {
+                    Some(item) => self.on_command(item, Some(published_at)),
+                    None => break,
+                },
+                _ = tokio::time::sleep_until(deadline) => {
+                    report_timeout(self, session, awaited);
+                    break;
+                }
+            }
+        }
+        // Let the spinner (discovery, matching) and DDS run even when nobody is awaited.
+        tokio::task::yield_now().await;
+        awaited
+    }
+
+    /// Real time: take commands until the next tick. Awaits nobody.
+    async fn collect_realtime(
+        &mut self,
+        commands: &mut SelectAll<CommandStream<'_>>,
+        pace: &mut Pace,
+    ) -> usize {
+        self.board.begin_step(|_| false);
+        let tick = tokio::time::sleep_until(pace.next_tick.into());
+        tokio::pin!(tick);
+        loop {
+            tokio::select! {
+                item = commands.next() => match item {
+                    Some(item) => self.on_command(item, None),
+                    None => break,
+                },
+                _ = &mut tick => break,
+            }
+        }
+        pace.next_tick += pace.period;
+        // Fell far behind (suspended, overloaded): do not race to catch up.
+        let now = Instant::now();
+        if pace.next_tick + 10 * pace.period < now {
+            pace.next_tick = now + pace.period;
+        }
+        0
+    }
+
+    /// Anything already received counts for this step too. Every reader is read directly:
+    /// the merged stream only looks at readers whose waker fired, and this must not depend
+    /// on wake-ups.
+    fn drain_commands(&mut self, published_at: i64) {
+        let e = self.e;
+        for (i, r) in e.robots.iter().enumerate() {
+            for _ in 0..MAX_DRAIN {
+                let item = match r.cmd_vel.take() {
+                    Ok(Some(m)) => Ok(m),
+                    Ok(None) => break,
+                    Err(err) => Err(err),
+                };
+                self.on_command((i, item), Some(published_at));
+            }
+        }
+    }
+
+    /// After a step: phase switches, the first time every robot is connected, the real-time
+    /// factor and the progress line.
+    fn after_step(
+        &mut self,
+        session: &Session,
+        events: StepEvents,
+        awaited: usize,
+        pace: &mut Pace,
+    ) {
+        let n = self.settings.robots();
         if events.phase_changed {
             eprintln!(
                 "[epuck_sim] iteration {}: scenario phase {} ({} targets of power {})",
@@ -472,29 +499,29 @@ pub async fn run(
                 session.world().targets().first().map_or(0.0, |t| t.power)
             );
         }
-        if run.summary.all_connected_after_s.is_none() && {
-            run.refresh_links_if_due(&context, &e);
-            run.links.connected(&run.board) == n
+        if self.summary.all_connected_after_s.is_none() && {
+            self.refresh_links_if_due();
+            self.links.connected(&self.board) == n
         } {
-            run.summary.all_connected_after_s = Some(started.elapsed().as_secs_f64());
+            self.summary.all_connected_after_s = Some(self.started.elapsed().as_secs_f64());
             eprintln!(
                 "[epuck_sim] all {n} robots connected after {:.2} s",
-                started.elapsed().as_secs_f64()
+                self.started.elapsed().as_secs_f64()
             );
         }
         let steps = session.world().steps();
-        rtf.update(steps, Instant::now());
-        if let Some(every) = o.progress_every
-            && last_progress.elapsed() >= every
+        pace.rtf.update(steps, Instant::now());
+        if let Some(every) = self.settings.options.progress_every
+            && pace.last_progress.elapsed() >= every
         {
-            last_progress = Instant::now();
-            let c = run.board.counters();
+            pace.last_progress = Instant::now();
+            let c = self.board.counters();
+            let rtf = pace.rtf.value();
             eprintln!(
-                "[epuck_sim] step {steps}, sim {:.1} s, iteration {}, {:.0} steps/s ({:.1}x real time), awaited {awaited}, timed-out steps {}, rejected {}, targets found {}",
+                "[epuck_sim] step {steps}, sim {:.1} s, iteration {}, {:.0} steps/s ({rtf:.1}x real time), awaited {awaited}, timed-out steps {}, rejected {}, targets found {}",
                 session.world().time_s(),
                 session.iteration(),
-                rtf.value() / settings.world.control_step_s,
-                rtf.value(),
+                rtf / self.settings.world.control_step_s,
                 c.timed_out_steps,
                 c.rejected,
                 session.world().targets_found()
@@ -502,35 +529,74 @@ pub async fn run(
         }
     }
 
-    let wall = loop_started.elapsed().as_secs_f64();
-    // Keep the writers a moment after the last step: dropping a reliable writer right after
-    // its last write can lose that sample for readers in other processes (the last
-    // intensity sample ends the adapters' last evaluation).
-    if !run.summary.interrupted {
-        tokio::time::sleep(LINGER).await;
+    /// The summary of a run whose stepping loop took `wall` seconds.
+    fn finish(mut self, session: &Session, wall: f64) -> Summary {
+        self.refresh_links();
+        let c = self.board.counters();
+        let mut s = self.summary;
+        s.steps = session.world().steps();
+        s.sim_time_s = session.world().time_s();
+        s.wall_s = wall;
+        s.steps_per_s = s.steps as f64 / wall.max(1e-9);
+        s.real_time_factor = s.sim_time_s / wall.max(1e-9);
+        s.answers = c.answers;
+        s.stale_commands = c.stale;
+        s.rejected_commands = c.rejected;
+        s.timed_out_steps = c.timed_out_steps;
+        s.late_robot_steps = c.late_robot_steps;
+        s.given_up = c.given_up;
+        s.malformed_messages = self.malformed.count;
+        s.write_errors = self.write.count;
+        s.targets_found = session.world().targets_found();
+        s.iteration = session.iteration();
+        s.connected_at_end = self.links.connected(&self.board);
+        s.cpu_s = shared::process_cpu_s();
+        s
     }
-    refresh_links(&mut run.links, &context, &e);
-    let c = run.board.counters();
-    let mut s = run.summary;
-    s.steps = session.world().steps();
-    s.sim_time_s = session.world().time_s();
-    s.wall_s = wall;
-    s.steps_per_s = s.steps as f64 / wall.max(1e-9);
-    s.real_time_factor = s.sim_time_s / wall.max(1e-9);
-    s.answers = c.answers;
-    s.stale_commands = c.stale;
-    s.rejected_commands = c.rejected;
-    s.timed_out_steps = c.timed_out_steps;
-    s.late_robot_steps = c.late_robot_steps;
-    s.given_up = c.given_up;
-    s.malformed_messages = run.malformed.count;
-    s.write_errors = run.write.count;
-    s.targets_found = session.world().targets_found();
-    s.iteration = session.iteration();
-    s.connected_at_end = run.links.connected(&run.board);
-    s.cpu_s = shared::process_cpu_s();
-    drop(commands);
-    Ok(s)
+
+    /// One received `cmd_vel` sample of robot `i`.
+    fn on_command(
+        &mut self,
+        (i, item): (usize, ReadResult<(Twist, MessageInfo)>),
+        published_at: Option<i64>,
+    ) {
+        let who = "epuck_sim";
+        match item {
+            Ok((twist, info)) => {
+                let sent = info.source_timestamp().map(|t| t.to_nanos());
+                let fresh = is_answer(self.settings.options.answers_by, published_at, sent);
+                let result = convert::command_from_twist(&twist);
+                if let Received::Rejected(e) = self.board.offer(i, result, fresh) {
+                    let ns = self.settings.namespace(i);
+                    self.rejected.warn(who, || {
+                        format!(
+                            "{ns}/cmd_vel rejected ({e}): linear.x = {}, angular.z = {}; the \
+                             robot keeps its last command",
+                            twist.linear.x, twist.angular.z
+                        )
+                    });
+                }
+            }
+            Err(e) => {
+                let ns = self.settings.namespace(i);
+                self.malformed.warn(who, || {
+                    format!("{ns}/cmd_vel: unreadable message dropped: {e}")
+                });
+            }
+        }
+    }
+
+    fn failed_write(&mut self, what: &str, e: &dyn std::fmt::Debug) {
+        self.write
+            .warn("epuck_sim", || format!("publishing {what}: {e:?}"));
+    }
+}
+
+/// Wall clock as ns since the epoch, the unit of DDS source timestamps.
+fn now_ns() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
 }
 
 /// A lockstep step timed out: count it, and say which robots are no longer waited for.
@@ -555,64 +621,76 @@ fn report_timeout(run: &mut Run<'_>, session: &Session, awaited: usize) {
     }
 }
 
-/// Write `/clock`, `/tf`, every read per-robot topic and `/swarm/status` for the current
-/// step (`frames[i]`: robot `i`'s frames).
-fn publish_step(
-    session: &Session,
-    e: &Endpoints,
-    frames: &[RobotFrames],
-    run: &mut Run<'_>,
-    inverse: Option<&IrInverse>,
-    rtf: f64,
-) {
-    let world = session.world();
-    if let Err(err) = e.clock.publish(convert::clock(world)) {
-        run.failed_write("/clock", &err);
-    }
-    if run.links.tf_wanted()
-        && let Err(err) = e.tf.publish(convert::tf(world, frames))
-    {
-        run.failed_write("/tf", &err);
-    }
-    for (i, r) in e.robots.iter().enumerate() {
-        if run.links.wanted(i, OutTopic::Odom)
-            && let Err(err) = r.odom.publish(convert::odometry(world, i, &r.frames))
-        {
-            run.failed_write("odom", &err);
+impl Run<'_> {
+    /// Write `/clock`, `/tf`, every read per-robot topic and `/swarm/status` for the
+    /// current step (`frames[i]`: robot `i`'s frames), and `/swarm/markers` when due.
+    fn publish_step(
+        &mut self,
+        session: &Session,
+        frames: &[RobotFrames],
+        inverse: Option<&IrInverse>,
+        pace: &mut Pace,
+    ) {
+        let (e, run) = (self.e, self);
+        let rtf = pace.rtf.value();
+        let world = session.world();
+        if let Err(err) = e.clock.publish(convert::clock(world)) {
+            run.failed_write("/clock", &err);
         }
-        if run.links.wanted(i, OutTopic::Intensity)
-            && let Err(err) = r
-                .intensity
-                .publish(convert::illuminance(world, i, &r.frames))
+        if run.links.tf_wanted()
+            && let Err(err) = e.tf.publish(convert::tf(world, frames))
         {
-            run.failed_write("intensity", &err);
+            run.failed_write("/tf", &err);
         }
-        if (0..PROXIMITY_SENSORS).any(|k| run.links.wanted(i, OutTopic::Ps(k))) {
-            let ranges = convert::proximity_ranges(world, i, inverse, &r.frames);
-            for (k, (p, m)) in r.ps.iter().zip(ranges).enumerate() {
-                if run.links.wanted(i, OutTopic::Ps(k))
-                    && let Err(err) = p.publish(m)
-                {
-                    run.failed_write("ps", &err);
+        for (i, r) in e.robots.iter().enumerate() {
+            if run.links.wanted(i, OutTopic::Odom)
+                && let Err(err) = r.odom.publish(convert::odometry(world, i, &r.frames))
+            {
+                run.failed_write("odom", &err);
+            }
+            if run.links.wanted(i, OutTopic::Intensity)
+                && let Err(err) = r
+                    .intensity
+                    .publish(convert::illuminance(world, i, &r.frames))
+            {
+                run.failed_write("intensity", &err);
+            }
+            if (0..PROXIMITY_SENSORS).any(|k| run.links.wanted(i, OutTopic::Ps(k))) {
+                let ranges = convert::proximity_ranges(world, i, inverse, &r.frames);
+                for (k, (p, m)) in r.ps.iter().zip(ranges).enumerate() {
+                    if run.links.wanted(i, OutTopic::Ps(k))
+                        && let Err(err) = p.publish(m)
+                    {
+                        run.failed_write("ps", &err);
+                    }
                 }
             }
+            if run.links.wanted(i, OutTopic::RelativeLocalisation)
+                && let Err(err) = r
+                    .relative_localisation
+                    .publish(convert::relative_localisation(world, i, &r.frames))
+            {
+                run.failed_write("relative_localisation", &err);
+            }
+            if run.links.wanted(i, OutTopic::Observation)
+                && let Err(err) = r
+                    .observation
+                    .publish(convert::observation(world, i, &r.frames))
+            {
+                run.failed_write("observation", &err);
+            }
         }
-        if run.links.wanted(i, OutTopic::RelativeLocalisation)
-            && let Err(err) = r
-                .relative_localisation
-                .publish(convert::relative_localisation(world, i, &r.frames))
+        if let Err(err) = e.status.publish(convert::swarm_status(session, rtf)) {
+            run.failed_write("/swarm/status", &err);
+        }
+        if pace
+            .last_markers
+            .is_none_or(|t| t.elapsed() >= MARKER_PERIOD)
         {
-            run.failed_write("relative_localisation", &err);
+            if let Err(err) = e.markers.publish(convert::markers(world)) {
+                run.failed_write("/swarm/markers", &err);
+            }
+            pace.last_markers = Some(Instant::now());
         }
-        if run.links.wanted(i, OutTopic::Observation)
-            && let Err(err) = r
-                .observation
-                .publish(convert::observation(world, i, &r.frames))
-        {
-            run.failed_write("observation", &err);
-        }
-    }
-    if let Err(err) = e.status.publish(convert::swarm_status(session, rtf)) {
-        run.failed_write("/swarm/status", &err);
     }
 }
