@@ -134,10 +134,10 @@ fn assert_one_type_per_topic(graph: &Value) {
 
 #[test]
 fn every_topic_of_a_one_process_launch_has_one_type() {
-    assert_one_type_per_topic(&graph_of_a_launch("one", 40));
+    assert_one_type_per_topic(&graph_of_a_launch("one", 45));
 }
 
 #[test]
 fn every_topic_of_a_per_robot_launch_has_one_type() {
-    assert_one_type_per_topic(&graph_of_a_launch("per-robot", 41));
+    assert_one_type_per_topic(&graph_of_a_launch("per-robot", 46));
 }
