@@ -78,18 +78,15 @@ pub use settings::{Args, Options, Settings};
 
 /// The binary's entry point: flags, experiment file and `ROS_DOMAIN_ID`, then the loop.
 pub fn main() -> ExitCode {
-    let settings =
-        match epuck_interfaces::dds::resolve_main("epuck_sim_node", |a: &Args, ros, domain| {
-            Ok((Settings::from_args(a, ros, domain)?, a.summary_json))
-        }) {
-            Ok(s) => s,
-            Err(code) => return code,
-        };
-    let (settings, summary_json) = settings;
+    let settings = match epuck_interfaces::dds::resolve_main("epuck_sim_node", Settings::from_args)
+    {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
     epuck_interfaces::dds::serve(
         "epuck_sim_node",
         settings.domain_id,
-        summary_json,
+        settings.options.summary_json,
         |context, stop| dds::run(context, settings, stop, None),
     )
 }

@@ -87,6 +87,8 @@ pub struct Options {
     pub publish_unread: bool,
     /// Read `cmd_vel` best effort.
     pub best_effort_commands: bool,
+    /// Print the summary as one JSON line on stdout at exit too.
+    pub summary_json: bool,
 }
 
 impl Default for Options {
@@ -106,6 +108,7 @@ impl Default for Options {
             progress_every: Some(Duration::from_secs(5)),
             publish_unread: false,
             best_effort_commands: false,
+            summary_json: false,
         }
     }
 }
@@ -222,6 +225,7 @@ impl Args {
             progress_every: (!progress.is_zero()).then_some(progress),
             publish_unread: self.publish_unread,
             best_effort_commands: self.best_effort_commands,
+            summary_json: self.summary_json,
         })
     }
 }
