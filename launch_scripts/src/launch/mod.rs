@@ -7,6 +7,7 @@
 
 pub mod monitor;
 pub mod plan;
+pub mod robot_start;
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -495,6 +496,12 @@ pub fn run_robot(
     });
     let search = plan::search_settings(config, robot_id, domain_id, parameter_services, false)?;
     let adapter = plan::adapter_settings(config, robot_id, domain_id, false, neighbour_timeout_s)?;
+    // Endpoints created after the simulator's are known match at once (robot_start).
+    if !robot_start::wait_for_simulator(&context, &search.namespace, Duration::from_secs(30)) {
+        eprintln!(
+            "swarm robot {robot_id}: the simulator's endpoints not discovered in 30 s; starting anyway"
+        );
+    }
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_time()
         .build()

@@ -1,0 +1,51 @@
+//! The start of a robot process (`swarm robot`, `--processes per-robot`): wait until the
+//! participant has discovered the simulator's endpoints of this robot before the nodes
+//! create theirs.
+//!
+//! Why: the simulator starts stepping once *its* discovery shows the robot's `cmd_vel`
+//! writer and two `observation` readers. Discovery is not symmetric: the robot's readers
+//! may not yet know the simulator's `observation` writer, and then they drop the first
+//! observation (DATA from an unknown writer) and get it repaired only after the next
+//! periodic HEARTBEAT, and a `cmd_vel` sample written before the robot's writer knows the
+//! simulator's reader never reaches it (volatile). Either way the robot misses the
+//! 200-ms lockstep window of step 0, keeps its last command for that step, and the run
+//! is no longer the in-process run. Endpoints created after the remote ones are known
+//! match as they are created, before the simulator can see them.
+
+use std::time::{Duration, Instant};
+
+use ros2_client::Context;
+
+/// How often the discovery database is looked at while waiting.
+const POLL: Duration = Duration::from_millis(25);
+
+/// Wait (at most `timeout`) until `context`'s participant has discovered a writer of
+/// `<namespace>/observation` and a reader of `<namespace>/cmd_vel` (the simulator's).
+/// Returns whether they were found; the caller goes on either way (a robot started
+/// without a simulator simply waits for it as before).
+pub fn wait_for_simulator(context: &Context, namespace: &str, timeout: Duration) -> bool {
+    let observation = format!("rt{namespace}/observation");
+    let cmd_vel = format!("rt{namespace}/cmd_vel");
+    let dp = context.domain_participant();
+    let deadline = Instant::now() + timeout;
+    let (mut writer, mut reader) = (false, false);
+    loop {
+        writer = writer
+            || dp
+                .discovered_writers()
+                .iter()
+                .any(|w| w.publication_topic_data.topic_name == observation);
+        reader = reader
+            || dp
+                .discovered_readers()
+                .iter()
+                .any(|r| *r.subscription_topic_data.topic_name() == cmd_vel);
+        if writer && reader {
+            return true;
+        }
+        if Instant::now() >= deadline {
+            return false;
+        }
+        std::thread::sleep(POLL);
+    }
+}
