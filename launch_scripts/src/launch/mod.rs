@@ -488,6 +488,7 @@ pub fn run_robot(
     let domain_id =
         epuck_interfaces::naming::domain_id_from(std::env::var("ROS_DOMAIN_ID").ok().as_deref())
             .map_err(anyhow::Error::msg)?;
+    robot_start::pin_to_one_cpu(robot_id);
     let context = Context::with_options(ContextOptions::new().domain_id(domain_id))
         .map_err(|e| anyhow::anyhow!("create DDS participant: {e:?}"))?;
     let (stop_tx, stop) = watch::channel(false);

@@ -49,3 +49,35 @@ pub fn wait_for_simulator(context: &Context, namespace: &str, timeout: Duration)
         std::thread::sleep(POLL);
     }
 }
+
+/// Keep this process on one CPU of those it may use: the `robot_id`-th, round robin.
+/// Call before the participant exists, so its threads inherit the mask. A robot
+/// process's threads work in turn (the DDS event loop receives an observation and
+/// wakes the node thread, which answers), so on one CPU each hand-over is a local
+/// wake-up instead of an inter-processor one, and 50 such processes spread evenly
+/// over the CPUs (2 here). Measured: BENCHMARKS.md. Linux only; does nothing when the
+/// mask cannot be read or set.
+pub fn pin_to_one_cpu(robot_id: usize) {
+    #[cfg(target_os = "linux")]
+    {
+        // SAFETY: cpu_set_t is plain data; the calls get and set this process's mask.
+        unsafe {
+            let mut allowed: libc::cpu_set_t = std::mem::zeroed();
+            if libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut allowed) != 0
+            {
+                return;
+            }
+            let cpus: Vec<usize> = (0..libc::CPU_SETSIZE as usize)
+                .filter(|&c| libc::CPU_ISSET(c, &allowed))
+                .collect();
+            if cpus.len() < 2 {
+                return;
+            }
+            let mut one: libc::cpu_set_t = std::mem::zeroed();
+            libc::CPU_SET(cpus[robot_id % cpus.len()], &mut one);
+            let _ = libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &one);
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = robot_id;
+}
