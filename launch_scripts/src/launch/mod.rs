@@ -489,6 +489,7 @@ pub fn run_robot(
         epuck_interfaces::naming::domain_id_from(std::env::var("ROS_DOMAIN_ID").ok().as_deref())
             .map_err(anyhow::Error::msg)?;
     robot_start::pin_to_one_cpu(robot_id);
+    robot_start::batch_scheduling();
     let context = Context::with_options(ContextOptions::new().domain_id(domain_id))
         .map_err(|e| anyhow::anyhow!("create DDS participant: {e:?}"))?;
     let (stop_tx, stop) = watch::channel(false);

@@ -81,3 +81,18 @@ pub fn pin_to_one_cpu(robot_id: usize) {
     #[cfg(not(target_os = "linux"))]
     let _ = robot_id;
 }
+
+/// Put this process (called before its other threads exist, so all of them) under
+/// `SCHED_BATCH`: the same share of the CPU, but a woken thread does not preempt the
+/// one running. Pinned to one CPU (`pin_to_one_cpu`), a robot's node thread woken by
+/// its event loop otherwise preempts the loop at once, before the loop has notified
+/// the second reader of the same observation (search node and adapter), and is
+/// woken a second time for it. Linux only; does nothing if refused.
+pub fn batch_scheduling() {
+    #[cfg(target_os = "linux")]
+    {
+        let param = libc::sched_param { sched_priority: 0 };
+        // SAFETY: plain syscall on the calling thread with a valid parameter.
+        let _ = unsafe { libc::sched_setscheduler(0, libc::SCHED_BATCH, &param) };
+    }
+}
