@@ -10,7 +10,7 @@ use epuck_interfaces::config::ExperimentConfig;
 
 use super::adapt::AdaptArgs;
 use crate::launch::plan::Stepping;
-use crate::launch::{LaunchOptions, Processes};
+use crate::launch::{LaunchOptions, Processes, RobotOptions};
 
 #[derive(Debug, Args)]
 pub struct LaunchArgs {
@@ -40,6 +40,11 @@ pub struct LaunchArgs {
     /// missing neighbour never blocks the swarm).
     #[arg(long, default_value_t = pso_adapter::AdapterConfig::default().neighbour_timeout_s)]
     neighbour_timeout_s: f64,
+    /// With --processes per-robot: do not pin each robot process to one CPU (round robin)
+    /// nor run it under SCHED_BATCH. Both help when the robots are the machine's main load
+    /// (BENCHMARKS.md), and can cost when a CPU is busy with something else.
+    #[arg(long)]
+    no_pinning: bool,
 }
 
 #[derive(Debug, Args)]
@@ -53,6 +58,8 @@ pub struct RobotArgs {
     parameter_services: bool,
     #[arg(long)]
     neighbour_timeout_s: f64,
+    #[arg(long)]
+    no_pinning: bool,
 }
 
 pub fn launch(args: &LaunchArgs) -> Result<()> {
@@ -78,8 +85,11 @@ pub fn launch(args: &LaunchArgs) -> Result<()> {
         force: args.common.force,
         quiet: args.common.quiet,
         processes: args.processes,
-        parameter_services: args.parameter_services,
-        neighbour_timeout_s: args.neighbour_timeout_s,
+        robot: RobotOptions {
+            parameter_services: args.parameter_services,
+            neighbour_timeout_s: args.neighbour_timeout_s,
+            pinned: !args.no_pinning,
+        },
         stepping: Stepping {
             lockstep_timeout: Duration::from_millis(args.lockstep_timeout_ms),
             start_timeout: seconds("--start-timeout-s", args.start_timeout_s)?,
@@ -121,7 +131,10 @@ pub fn robot(args: &RobotArgs) -> Result<()> {
     crate::launch::run_robot(
         &config,
         args.robot_id,
-        args.parameter_services,
-        args.neighbour_timeout_s,
+        RobotOptions {
+            parameter_services: args.parameter_services,
+            neighbour_timeout_s: args.neighbour_timeout_s,
+            pinned: !args.no_pinning,
+        },
     )
 }

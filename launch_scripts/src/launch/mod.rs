@@ -46,10 +46,19 @@ pub struct LaunchOptions {
     pub quiet: bool,
     pub processes: Processes,
     pub stepping: Stepping,
+    pub robot: RobotOptions,
+}
+
+/// How every robot's nodes run, in this process or in one of their own.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotOptions {
     /// Search nodes offer the ROS parameter services.
     pub parameter_services: bool,
     /// Sim seconds an adapter waits for its neighbours' states before it moves without.
     pub neighbour_timeout_s: f64,
+    /// A process per robot: pinned to one CPU (round robin) and under `SCHED_BATCH`
+    /// ([`robot_start`]; BENCHMARKS.md has what it gains).
+    pub pinned: bool,
 }
 
 /// Totals over the robots' nodes (one-process launches; per-robot processes log their own).
@@ -149,14 +158,19 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
     match options.processes {
         Processes::One => {
             for i in 0..n {
-                let s =
-                    plan::search_settings(config, i, domain_id, options.parameter_services, true)?;
+                let s = plan::search_settings(
+                    config,
+                    i,
+                    domain_id,
+                    options.robot.parameter_services,
+                    true,
+                )?;
                 let a = plan::adapter_settings(
                     config,
                     i,
                     domain_id,
                     true,
-                    options.neighbour_timeout_s,
+                    options.robot.neighbour_timeout_s,
                 )?;
                 search_tasks.push(local.spawn_local(epuck_search::node::dds::run(
                     context.clone(),
@@ -177,14 +191,7 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
             let exe = std::env::current_exe().context("locating the swarm executable")?;
             let config_file = options.out.join(RunRecorder::CONFIG_TOML);
             for i in 0..n {
-                children.push(spawn_robot(
-                    &exe,
-                    &config_file,
-                    i,
-                    &logs,
-                    options.parameter_services,
-                    options.neighbour_timeout_s,
-                )?);
+                children.push(spawn_robot(&exe, &config_file, i, &logs, options.robot)?);
             }
         }
     }
@@ -426,8 +433,7 @@ fn spawn_robot(
     config: &Path,
     i: usize,
     logs: &Path,
-    parameter_services: bool,
-    neighbour_timeout_s: f64,
+    robot: RobotOptions,
 ) -> Result<Child> {
     let log = logs.join(format!("robot_{i}.log"));
     let file =
@@ -441,9 +447,12 @@ fn spawn_robot(
         .arg("--robot-id")
         .arg(i.to_string())
         .arg("--neighbour-timeout-s")
-        .arg(neighbour_timeout_s.to_string());
-    if parameter_services {
+        .arg(robot.neighbour_timeout_s.to_string());
+    if robot.parameter_services {
         command.arg("--parameter-services");
+    }
+    if !robot.pinned {
+        command.arg("--no-pinning");
     }
     command
         .stdin(Stdio::null())
@@ -472,12 +481,7 @@ fn stop_child(c: &mut Child) {
 
 /// `swarm robot`: one robot's search and adapter nodes in a participant of their own (what
 /// `--processes per-robot` starts). Runs until SIGINT or SIGTERM.
-pub fn run_robot(
-    config: &ExperimentConfig,
-    robot_id: usize,
-    parameter_services: bool,
-    neighbour_timeout_s: f64,
-) -> Result<()> {
+pub fn run_robot(config: &ExperimentConfig, robot_id: usize, robot: RobotOptions) -> Result<()> {
     config.validate()?;
     if robot_id >= config.world.robots {
         bail!(
@@ -488,16 +492,25 @@ pub fn run_robot(
     let domain_id =
         epuck_interfaces::naming::domain_id_from(std::env::var("ROS_DOMAIN_ID").ok().as_deref())
             .map_err(anyhow::Error::msg)?;
-    robot_start::pin_to_one_cpu(robot_id);
-    robot_start::batch_scheduling();
+    if robot.pinned {
+        robot_start::pin_to_one_cpu(robot_id);
+        robot_start::batch_scheduling();
+    }
     let context = Context::with_options(ContextOptions::new().domain_id(domain_id))
         .map_err(|e| anyhow::anyhow!("create DDS participant: {e:?}"))?;
     let (stop_tx, stop) = watch::channel(false);
     shared::on_interrupt("swarm robot", move || {
         let _ = stop_tx.send(true);
     });
-    let search = plan::search_settings(config, robot_id, domain_id, parameter_services, false)?;
-    let adapter = plan::adapter_settings(config, robot_id, domain_id, false, neighbour_timeout_s)?;
+    let search =
+        plan::search_settings(config, robot_id, domain_id, robot.parameter_services, false)?;
+    let adapter = plan::adapter_settings(
+        config,
+        robot_id,
+        domain_id,
+        false,
+        robot.neighbour_timeout_s,
+    )?;
     // Endpoints created after the simulator's are known match at once (robot_start).
     if !robot_start::wait_for_simulator(&context, &search.namespace, Duration::from_secs(30)) {
         eprintln!(
