@@ -36,7 +36,12 @@ pub struct Summary {
     pub write_errors: u64,
 }
 
-/// Run the node in `context` until `stop` turns true (or its sender is dropped).
+/// Particle states of up to 50 neighbours may arrive at once: the depth of their reader
+/// and of the channel from the task that reads them.
+const STATES_DEPTH: usize = 64;
+
+/// Run the node in `context` until `stop` turns true (or its sender is dropped). Needs a
+/// tokio `LocalSet` (the neighbours' states are read by a local task).
 pub async fn run(
     context: Context,
     settings: Settings,
@@ -54,8 +59,7 @@ pub async fn run(
         .map_err(dds("create node"))?;
     let qos = shared::reliable(10);
     let reader_qos = shared::input_reader(settings.options.best_effort_inputs, 10);
-    // Particle states of up to 50 neighbours may arrive at once.
-    let states_qos = shared::reliable_reader(64);
+    let states_qos = shared::reliable_reader(STATES_DEPTH);
     type Samples<'a> =
         std::pin::Pin<Box<dyn futures::Stream<Item = Result<(Time, f64), String>> + 'a>>;
     let (intensity, observation) = match settings.options.fitness_from {
@@ -110,7 +114,23 @@ pub async fn run(
         })),
         (None, None) => Box::pin(futures::stream::pending()),
     };
-    let mut states = Box::pin(states_in.async_stream());
+    // The neighbours' states are read by a task of their own: `select!` polls every branch
+    // whenever the loop wakes (once per control step, for the intensity sample), and each
+    // poll of a reliable DDS stream walks the sequence numbers of every writer on the topic
+    // (50 adapters). Profiled in the one-process launch, that walk was the adapters' largest
+    // cost from iteration 1 on (BENCHMARKS.md, "Neighbours' states in a task of their own").
+    // The task wakes only when a state arrives; the bounded channel keeps the reader's
+    // back-pressure.
+    let (states_tx, mut states) = tokio::sync::mpsc::channel(STATES_DEPTH);
+    let forward_states = tokio::task::spawn_local(async move {
+        let mut stream = Box::pin(states_in.async_stream());
+        while let Some(item) = stream.next().await {
+            let item = item.map(|(m, _info)| m).map_err(|e| e.to_string());
+            if states_tx.send(item).await.is_err() {
+                break;
+            }
+        }
+    });
 
     let expected_samples = settings.setup.steps_per_evaluation() as u64;
     let carry_out = |outs: Vec<Output>, summary: &mut Summary, write: &mut WarnCounter| {
@@ -149,8 +169,10 @@ pub async fn run(
         }
     };
     if *stop.borrow() {
+        forward_states.abort();
         return Ok(summary);
     }
+    let mut failure = None;
     loop {
         tokio::select! {
             changed = stop.changed() => {
@@ -165,16 +187,19 @@ pub async fn run(
                         summary.samples += 1;
                         match core.on_sample(stamp, value) {
                             Ok(outs) => carry_out(outs, &mut summary, &mut write),
-                            Err(e) => return Err(DdsError::Dds(format!("adapter: {e}"))),
+                            Err(e) => {
+                                failure = Some(DdsError::Dds(format!("adapter: {e}")));
+                                break;
+                            }
                         }
                     }
                     Err(e) => malformed.warn(&who, || format!("intensity dropped: {e}")),
                 }
             }
-            item = states.next() => {
+            item = states.recv() => {
                 let Some(item) = item else { break };
                 match item {
-                    Ok((m, _info)) => match core.on_neighbour(&m) {
+                    Ok(m) => match core.on_neighbour(&m) {
                         Ok(outs) => {
                             summary.neighbour_states_used += 1;
                             carry_out(outs, &mut summary, &mut write);
@@ -192,6 +217,10 @@ pub async fn run(
                 }
             }
         }
+    }
+    forward_states.abort();
+    if let Some(e) = failure {
+        return Err(e);
     }
     summary.malformed_messages = malformed.count;
     summary.write_errors = write.count;
