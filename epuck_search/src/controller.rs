@@ -2,6 +2,7 @@
 
 use crate::{ConfigError, ControllerConfig};
 use crate::{ParamError, SearchParams};
+use epuck_interfaces::config::{Avoidance, NeighbourComparison, StepOdometry, TurnPrecision};
 use epuck_interfaces::robot::{
     Observation, PROXIMITY_SENSORS, Pose2, ProximityReadings, VelocityCommand, wrap_angle,
 };
@@ -93,6 +94,33 @@ impl SensorSide {
     }
 }
 
+/// Front/side proximity activations of one observation.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct FrontActivation {
+    /// Sum over the right-side sensors.
+    right: f64,
+    /// Sum over the left-side sensors.
+    left: f64,
+    /// The highest single front/side reading.
+    peak: f64,
+}
+
+/// Distance travelled between two odometry poses, per [`StepOdometry`].
+fn travel_m(odometry: StepOdometry, from: &Pose2, to: &Pose2) -> f64 {
+    let (dx, dy) = (to.x_m - from.x_m, to.y_m - from.y_m);
+    match odometry {
+        // Not `hypot`: its overflow care costs ≈ 10 % of a whole evaluation, and odometry
+        // steps are millimetres.
+        StepOdometry::Displacement => (dx * dx + dy * dy).sqrt(),
+        // Along the mean heading of the two poses, as a differential drive's
+        // `(left + right) / 2` wheel travel would count it.
+        StepOdometry::SignedWheelTravel => {
+            let heading = from.heading_rad + 0.5 * wrap_angle(to.heading_rad - from.heading_rad);
+            dx * heading.cos() + dy * heading.sin()
+        }
+    }
+}
+
 /// What the controller remembers about the step in progress.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct StepMemory {
@@ -118,6 +146,10 @@ pub struct ChemotaxisController {
     memory: Option<StepMemory>,
     /// Turn direction (+1 CCW, −1 CW) chosen when avoidance started.
     avoid_sign: f64,
+    /// Direction (+1 CCW, −1 CW) of the turn to a new bearing in progress, fixed by its
+    /// first command ([`TurnPrecision::Overshoot`] ends the turn once the heading is past
+    /// the bearing in that direction).
+    turn_sign: Option<f64>,
     last_decision: Option<Decision>,
     stats: SearchStats,
 }
@@ -149,6 +181,7 @@ impl ChemotaxisController {
             bearing_rad: 0.0,
             memory: None,
             avoid_sign: 1.0,
+            turn_sign: None,
             last_decision: None,
             stats: SearchStats::default(),
         }
@@ -180,6 +213,7 @@ impl ChemotaxisController {
         self.phase = Phase::Forward;
         self.memory = None;
         self.avoid_sign = 1.0;
+        self.turn_sign = None;
         self.last_decision = None;
         self.stats = SearchStats::default();
     }
@@ -261,10 +295,12 @@ impl ChemotaxisController {
             Some(m) => {
                 // Turning in place adds (almost) nothing; drift during a turn, e.g. when
                 // pushed by another robot, counts as travel like any other odometry motion.
-                let (dx, dy) = (pose.x_m - m.last_pose.x_m, pose.y_m - m.last_pose.y_m);
-                // Not `hypot`: its overflow care costs ≈ 10 % of a whole evaluation, and
-                // odometry steps are millimetres.
-                m.travelled_m += (dx * dx + dy * dy).sqrt();
+                // The phase is the one the last command was given in, so it says what the
+                // motion since the last observation was.
+                let choices = &self.config.choices;
+                if choices.avoidance_travel_counts || self.phase != Phase::Avoiding {
+                    m.travelled_m += travel_m(choices.step_odometry, &m.last_pose, &pose);
+                }
                 m.last_pose = pose;
             }
         }
@@ -284,14 +320,15 @@ impl ChemotaxisController {
     /// Step end (§3): compare with the previous measurement, keep or choose a bearing.
     fn end_step<R: Rng + ?Sized>(&mut self, obs: &Observation, rng: &mut R) -> VelocityCommand {
         self.stats.steps_completed += 1;
-        let rising = match &mut self.memory {
+        let (rising, previous) = match &mut self.memory {
             Some(m) => {
-                let rising = obs.intensity > m.previous_intensity
-                    || (self.config.keep_bearing_on_equal && obs.intensity == m.previous_intensity);
+                let previous = m.previous_intensity;
+                let rising = obs.intensity > previous
+                    || (self.config.keep_bearing_on_equal && obs.intensity == previous);
                 m.previous_intensity = obs.intensity;
-                rising
+                (rising, previous)
             }
-            None => false,
+            None => (false, obs.intensity),
         };
         if rising {
             // "If the intensity is higher, the robot will maintain the same direction and
@@ -301,29 +338,37 @@ impl ChemotaxisController {
             self.start_forward_step();
             return self.drive(obs);
         }
-        let decision = self.choose_bearing(obs, rng);
+        let own = match self.config.choices.neighbour_comparison {
+            NeighbourComparison::Current => obs.intensity,
+            NeighbourComparison::Previous => previous,
+        };
+        let decision = self.choose_bearing(obs, own, rng);
         self.last_decision = Some(decision);
         self.phase = Phase::Turning;
+        self.turn_sign = None;
         self.turn(obs)
     }
 
     /// §3 collaboration: head for the best neighbour within `RL_RANGE` that perceives more
-    /// than we do, else a uniform random bearing in the arc behind us.
-    fn choose_bearing<R: Rng + ?Sized>(&mut self, obs: &Observation, rng: &mut R) -> Decision {
+    /// than `own` (our intensity, per [`NeighbourComparison`]), else a uniform random bearing
+    /// in the arc behind us.
+    fn choose_bearing<R: Rng + ?Sized>(
+        &mut self,
+        obs: &Observation,
+        own: f64,
+        rng: &mut R,
+    ) -> Decision {
         let rl_range = self.params.rl_range_m;
-        // Strictly higher than our own *current* intensity; ties go to the first robot
-        // reported. The sensor promises `range <= max`; re-checking costs nothing and keeps
-        // a sloppy sensor from widening RL_RANGE.
-        let best = obs
-            .neighbours
-            .brightest_within(rl_range, obs.intensity)
-            .filter(|r| {
-                r.range_m <= rl_range
-                    && r.range_m.is_finite()
-                    && r.bearing_rad.is_finite()
-                    && r.intensity.is_finite()
-                    && r.intensity > obs.intensity
-            });
+        // Strictly higher than our own intensity; ties go to the first robot reported. The
+        // sensor promises `range <= max`; re-checking costs nothing and keeps a sloppy
+        // sensor from widening RL_RANGE.
+        let best = obs.neighbours.brightest_within(rl_range, own).filter(|r| {
+            r.range_m <= rl_range
+                && r.range_m.is_finite()
+                && r.bearing_rad.is_finite()
+                && r.intensity.is_finite()
+                && r.intensity > own
+        });
         let heading = obs.pose.heading_rad;
         if let Some(n) = best {
             self.stats.toward_neighbour += 1;
@@ -350,19 +395,27 @@ impl ChemotaxisController {
     /// in this same control step (no idle control period between turn and step).
     fn turn(&mut self, obs: &Observation) -> VelocityCommand {
         let err = wrap_angle(self.bearing_rad - obs.pose.heading_rad);
-        if err.abs() <= self.config.heading_tolerance_rad {
+        let sign = *self
+            .turn_sign
+            .get_or_insert(if err < 0.0 { -1.0 } else { 1.0 });
+        let passed = self.config.choices.turn == TurnPrecision::Overshoot && err * sign < 0.0;
+        if err.abs() <= self.config.heading_tolerance_rad || passed {
             self.start_forward_step();
             return self.drive(obs);
         }
-        // The rate that would close the error in one control period, capped at the turn
-        // speed: full speed for most of the turn, then exactly the remainder, so the last
-        // command does not overshoot the bearing.
-        VelocityCommand {
-            linear_m_s: 0.0,
-            angular_rad_s: clamp_abs(
+        let angular_rad_s = match self.config.choices.turn {
+            // The rate that would close the error in one control period, capped at the
+            // turn speed: full speed for most of the turn, then exactly the remainder, so
+            // the last command does not overshoot the bearing.
+            TurnPrecision::Exact => clamp_abs(
                 err / self.config.control_step_s,
                 self.config.turn_speed_rad_s,
             ),
+            TurnPrecision::Overshoot => sign * self.config.turn_speed_rad_s,
+        };
+        VelocityCommand {
+            linear_m_s: 0.0,
+            angular_rad_s,
         }
     }
 
@@ -371,14 +424,14 @@ impl ChemotaxisController {
     /// hold would fight the avoidance turns and add a gain to tune, and odometric heading
     /// drift over one step (≤ 1 m) is small.
     fn drive(&mut self, obs: &Observation) -> VelocityCommand {
-        if let Some((right, left)) = self.front_obstacle(&obs.proximity) {
+        if let Some(front) = self.front_obstacle(&obs.proximity) {
             // Away from the more activated side: more on the left → clockwise (negative).
             // A tie (e.g. a wall dead ahead) turns counter-clockwise: an arbitrary but
             // deterministic choice, so avoidance never consumes random numbers.
-            self.avoid_sign = if left > right { -1.0 } else { 1.0 };
+            self.avoid_sign = if front.left > front.right { -1.0 } else { 1.0 };
             self.phase = Phase::Avoiding;
             self.stats.avoidance_events += 1;
-            return self.avoid_command();
+            return self.avoid_command(&front);
         }
         VelocityCommand {
             linear_m_s: self.config.forward_speed_m_s,
@@ -390,8 +443,8 @@ impl ChemotaxisController {
     /// sensors are clear. The direction is latched: re-deciding every control step makes
     /// the robot dither in corners, where the busier side alternates as it turns.
     fn avoid(&mut self, obs: &Observation) -> VelocityCommand {
-        if self.front_obstacle(&obs.proximity).is_some() {
-            return self.avoid_command();
+        if let Some(front) = self.front_obstacle(&obs.proximity) {
+            return self.avoid_command(&front);
         }
         // Clear: the new heading is the new bearing, the step continues with the distance
         // already travelled.
@@ -400,29 +453,55 @@ impl ChemotaxisController {
         self.drive(obs)
     }
 
-    fn avoid_command(&self) -> VelocityCommand {
-        VelocityCommand {
-            linear_m_s: 0.0,
-            angular_rad_s: self.avoid_sign * self.config.turn_speed_rad_s,
+    /// The command while an obstacle is seen, per [`Avoidance`].
+    fn avoid_command(&self, front: &FrontActivation) -> VelocityCommand {
+        let turn = self.config.turn_speed_rad_s;
+        match self.config.choices.avoidance {
+            Avoidance::Latched => VelocityCommand {
+                linear_m_s: 0.0,
+                angular_rad_s: self.avoid_sign * turn,
+            },
+            Avoidance::Proportional => {
+                let sum = front.right + front.left;
+                let push = if sum > 0.0 {
+                    (front.right - front.left) / sum
+                } else {
+                    0.0
+                };
+                // Nearly symmetric (a wall dead ahead): counter-clockwise at full rate, the
+                // latched rule's tie-break.
+                let push = if push.abs() < 0.1 { 1.0 } else { push };
+                let threshold = self.config.obstacle_threshold;
+                let slow = if threshold > 0.0 {
+                    (2.0 - front.peak / threshold).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                VelocityCommand {
+                    linear_m_s: self.config.forward_speed_m_s * slow,
+                    angular_rad_s: clamp_abs(push * turn, turn),
+                }
+            }
         }
     }
 
-    /// `Some((right, left))` activation sums if any front/side sensor (mounted within ±90°
-    /// of the heading: ps0, ps1, ps2, ps5, ps6, ps7 on the e-puck) reads above the
-    /// threshold. The rear sensors cannot see anything we would drive into.
-    fn front_obstacle(&self, proximity: &ProximityReadings) -> Option<(f64, f64)> {
+    /// The front/side activations if any front/side sensor (mounted within ±90° of the
+    /// heading: ps0, ps1, ps2, ps5, ps6, ps7 on the e-puck) reads above the threshold. The
+    /// rear sensors cannot see anything we would drive into.
+    fn front_obstacle(&self, proximity: &ProximityReadings) -> Option<FrontActivation> {
         let mut blocked = false;
-        let (mut right, mut left) = (0.0, 0.0);
+        let mut front = FrontActivation::default();
         for (&reading, &side) in proximity.iter().zip(&self.sensor_sides) {
             match side {
                 SensorSide::Rear => continue,
-                SensorSide::Right => right += reading,
-                SensorSide::Left => left += reading,
+                SensorSide::Right => front.right += reading,
+                SensorSide::Left => front.left += reading,
                 SensorSide::Ahead => {}
             }
+            front.peak = front.peak.max(reading);
             blocked |= reading > self.config.obstacle_threshold;
         }
-        blocked.then_some((right, left))
+        blocked.then_some(front)
     }
 
     fn start_forward_step(&mut self) {

@@ -243,3 +243,103 @@ fn a_closed_stdout_pipe_is_not_a_panic() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains("panicked"), "{err}");
 }
+
+#[test]
+fn evaluate_fixed_parameters_end_to_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ev");
+    let out_s = out.to_str().unwrap();
+    let small = [
+        "--robots",
+        "6",
+        "--evaluation-s",
+        "8",
+        "--evaluations",
+        "3",
+        "--quiet",
+    ];
+    let run = |extra: &[&str]| {
+        let mut args = vec!["evaluate"];
+        args.extend_from_slice(&small);
+        args.extend_from_slice(extra);
+        swarm(&args)
+    };
+    let o = run(&["--params", "0.5,1.0,1.57,1.57", "--out", out_s]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("individual fitness"), "{stdout}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["evaluations"], 3);
+    let rows = std::fs::read_to_string(out.join("evaluations.csv")).unwrap();
+    assert_eq!(rows.lines().count(), 4, "{rows}");
+    let params = std::fs::read_to_string(out.join("params.csv")).unwrap();
+    assert_eq!(params.lines().count(), 7, "{params}");
+
+    // The per-robot file it wrote, read back, gives the same numbers.
+    let again = dir.path().join("again");
+    let o = run(&[
+        "--params-file",
+        out.join("params.csv").to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read_to_string(again.join("evaluations.csv")).unwrap(),
+        rows
+    );
+
+    // Clear errors: no parameters, a wrong count, a bad value, a short file.
+    let err = |o: Output| {
+        assert!(!o.status.success());
+        let e = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(!e.contains("panicked"), "{e}");
+        e
+    };
+    let e = err(run(&["--out", out_s, "--force"]));
+    assert!(e.contains("--params"), "{e}");
+    let e = err(run(&[
+        "--params",
+        "0.5,1.0,1.57",
+        "--out",
+        out_s,
+        "--force",
+    ]));
+    assert!(e.contains("expected 4"), "{e}");
+    let e = err(run(&[
+        "--params",
+        "0.5,nan,1.57,1.57",
+        "--out",
+        out_s,
+        "--force",
+    ]));
+    assert!(e.contains("rl_range_m"), "{e}");
+    let e = err(run(&["--params", "0,1,1,1", "--out", out_s, "--force"]));
+    assert!(e.contains("step"), "{e}");
+    let short = dir.path().join("short.csv");
+    std::fs::write(
+        &short,
+        "step_size_m,rl_range_m,cw_limit_rad,ccw_limit_rad\n0.5,1,1,1\n",
+    )
+    .unwrap();
+    let e = err(run(&[
+        "--params-file",
+        short.to_str().unwrap(),
+        "--out",
+        out_s,
+        "--force",
+    ]));
+    assert!(e.contains("short.csv") && e.contains("1 rows"), "{e}");
+    let e = err(swarm(&[
+        "evaluate",
+        "--params",
+        "0.5,1,1,1",
+        "--evaluations",
+        "0",
+        "--out",
+        out_s,
+        "--force",
+    ]));
+    assert!(e.contains("--evaluations must be between 1"), "{e}");
+}

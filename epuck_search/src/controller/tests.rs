@@ -703,3 +703,220 @@ fn sensor_queried_only_at_non_rising_step_ends() {
     );
     assert_eq!(rng.draws as u64, s.random_bearings);
 }
+
+// --- The open modelling choices (`[model.controller]`) ---------------------------------
+
+fn controller_with(
+    p: SearchParams,
+    choose: impl FnOnce(&mut epuck_interfaces::config::ControllerChoices),
+) -> ChemotaxisController {
+    let mut config = ControllerConfig {
+        keep_bearing_on_equal: false,
+        ..ControllerConfig::default()
+    };
+    choose(&mut config.choices);
+    ChemotaxisController::try_new(config, p).unwrap()
+}
+
+#[test]
+fn neighbour_comparison_current_or_previous_intensity() {
+    let mut rng = CountingRng::new(21);
+    // The step fell from 100 to 60; a neighbour shares 80: brighter than now, dimmer than
+    // before the step.
+    let between = [reading(0.5, 1.0, 80.0)];
+    let mut current = controller(params(0.5, 1.0, 0.5, 0.5));
+    decide(&mut current, 0.0, 100.0, 60.0, &between, &mut rng);
+    assert!(matches!(
+        current.last_decision(),
+        Some(Decision::TowardNeighbour {
+            intensity: 80.0,
+            ..
+        })
+    ));
+    let mut previous = controller_with(params(0.5, 1.0, 0.5, 0.5), |c| {
+        c.neighbour_comparison = NeighbourComparison::Previous
+    });
+    decide(&mut previous, 0.0, 100.0, 60.0, &between, &mut rng);
+    assert!(matches!(
+        previous.last_decision(),
+        Some(Decision::Random { .. })
+    ));
+    // Brighter than both: both follow it.
+    let above = [reading(0.5, 1.0, 120.0)];
+    decide(&mut previous, 0.0, 100.0, 60.0, &above, &mut rng);
+    assert!(matches!(
+        previous.last_decision(),
+        Some(Decision::TowardNeighbour {
+            intensity: 120.0,
+            ..
+        })
+    ));
+}
+
+#[test]
+fn proportional_avoidance_slides_and_is_not_latched() {
+    let config = ControllerConfig::default();
+    let (turn, v, threshold) = (
+        config.turn_speed_rad_s,
+        config.forward_speed_m_s,
+        config.obstacle_threshold,
+    );
+    let mut ctrl = controller_with(params(0.5, 1.0, 0.5, 0.5), |c| {
+        c.avoidance = Avoidance::Proportional
+    });
+    let mut rng = CountingRng::new(22);
+    let step = |ctrl: &mut ChemotaxisController, rng: &mut CountingRng, prox: [f64; 8]| {
+        let obs = Observation {
+            proximity: prox,
+            ..obs_at(0.0, 0.0, 10.0, &NONE)
+        };
+        ctrl.step(&obs, rng)
+    };
+    // More on the left, peak 1.5 × threshold: clockwise at (right − left) / sum of the
+    // turn rate, half speed ahead.
+    let (right, left) = (100.0, 1.5 * threshold);
+    let cmd = step(
+        &mut ctrl,
+        &mut rng,
+        [0.0, 0.0, right, 0.0, 0.0, left, 0.0, 0.0],
+    );
+    assert_eq!(ctrl.phase(), Phase::Avoiding);
+    assert!((cmd.angular_rad_s - turn * (right - left) / (right + left)).abs() < 1e-12);
+    assert!((cmd.linear_m_s - 0.5 * v).abs() < 1e-12, "{cmd:?}");
+    // The sides swap: the turn follows at once (the latched rule would keep turning
+    // clockwise, see `avoidance_keeps_distance_and_adopts_heading_as_bearing`).
+    let cmd = step(
+        &mut ctrl,
+        &mut rng,
+        [0.0, 0.0, left, 0.0, 0.0, right, 0.0, 0.0],
+    );
+    assert!(cmd.angular_rad_s > 0.0, "{cmd:?}");
+    // At twice the threshold it stops ahead; a wall dead ahead turns CCW at full rate.
+    let cmd = step(
+        &mut ctrl,
+        &mut rng,
+        [
+            2.0 * threshold,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            2.0 * threshold,
+        ],
+    );
+    assert_eq!(cmd.linear_m_s, 0.0);
+    assert_eq!(cmd.angular_rad_s, turn);
+    assert_eq!(ctrl.stats().avoidance_events, 1);
+    assert_eq!(rng.draws, 0);
+    // Clear: driving on.
+    let cmd = step(&mut ctrl, &mut rng, [0.0; 8]);
+    assert_eq!(ctrl.phase(), Phase::Forward);
+    assert_eq!(cmd.linear_m_s, v);
+}
+
+#[test]
+fn step_odometry_displacement_or_signed_wheel_travel() {
+    let mut rng = CountingRng::new(23);
+    // Heading 0, pushed 0.6 m sideways (a robot shoving it) then observed: the displacement
+    // ends a 0.5 m step, wheel travel counts nothing.
+    let push = |ctrl: &mut ChemotaxisController, rng: &mut CountingRng, y: f64| {
+        let obs = Observation {
+            pose: Pose2 {
+                x_m: 0.0,
+                y_m: y,
+                heading_rad: 0.0,
+            },
+            ..obs_at(0.0, 0.0, 50.0, &NONE)
+        };
+        ctrl.step(&obs, rng);
+    };
+    let mut displacement = controller(params(0.5, 0.0, 0.0, 0.0));
+    let mut wheels = controller_with(params(0.5, 0.0, 0.0, 0.0), |c| {
+        c.step_odometry = StepOdometry::SignedWheelTravel
+    });
+    for ctrl in [&mut displacement, &mut wheels] {
+        push(ctrl, &mut rng, 0.0);
+        push(ctrl, &mut rng, 0.6);
+    }
+    assert_eq!(displacement.stats().steps_completed, 1);
+    assert_eq!(wheels.stats().steps_completed, 0);
+    assert!(wheels.travelled_m().abs() < 1e-12);
+    // Pushed back 0.2 m along the heading: wheel travel goes negative, displacement up.
+    let back = |ctrl: &mut ChemotaxisController, rng: &mut CountingRng, x: f64| {
+        ctrl.step(&obs_at(x, 0.0, 50.0, &NONE), rng);
+    };
+    let mut wheels = controller_with(params(0.5, 0.0, 0.0, 0.0), |c| {
+        c.step_odometry = StepOdometry::SignedWheelTravel
+    });
+    let mut displacement = controller(params(0.5, 0.0, 0.0, 0.0));
+    for ctrl in [&mut displacement, &mut wheels] {
+        back(ctrl, &mut rng, 0.0);
+        back(ctrl, &mut rng, -0.2);
+    }
+    assert!((wheels.travelled_m() + 0.2).abs() < 1e-12);
+    assert!((displacement.travelled_m() - 0.2).abs() < 1e-12);
+}
+
+#[test]
+fn travel_while_avoiding_counts_only_if_chosen() {
+    let mut rng = CountingRng::new(24);
+    let threshold = ControllerConfig::default().obstacle_threshold;
+    let prox = [0.0, 0.0, 0.0, 0.0, 0.0, 1.2 * threshold, 0.0, 0.0];
+    let run = |counts: bool, rng: &mut CountingRng| {
+        let mut world = World::new(0.0, |_| 50.0);
+        let mut ctrl = controller_with(params(1.0, 0.0, 0.0, 0.0), |c| {
+            c.avoidance = Avoidance::Proportional;
+            c.avoidance_travel_counts = counts;
+        });
+        world.tick(&mut ctrl, rng);
+        world.proximity = prox;
+        world.tick(&mut ctrl, rng); // enters avoidance; the motion before counts
+        let entered = ctrl.travelled_m();
+        for _ in 0..10 {
+            let cmd = world.tick(&mut ctrl, rng);
+            assert!(cmd.linear_m_s > 0.0, "proportional avoidance slides on");
+        }
+        assert_eq!(ctrl.phase(), Phase::Avoiding);
+        ctrl.travelled_m() - entered
+    };
+    let counted = run(true, &mut rng);
+    let per_tick = 0.8 * ControllerConfig::default().forward_speed_m_s * DT;
+    assert!((counted - 10.0 * per_tick).abs() < 1e-9, "{counted}");
+    assert_eq!(run(false, &mut rng), 0.0);
+}
+
+#[test]
+fn turn_exact_lands_on_the_bearing_overshoot_passes_it() {
+    let turn_rate = ControllerConfig::default().turn_speed_rad_s;
+    let tolerance = ControllerConfig::default().heading_tolerance_rad;
+    let run = |precision: TurnPrecision| {
+        // A neighbour at bearing +1.0 rad after a failed step: a turn of 1.0 rad.
+        let mut world = World::new(0.0, |_| 50.0);
+        world
+            .neighbours
+            .push((0.3 * 1.0f64.cos(), 0.3 * 1.0f64.sin(), 90.0));
+        let mut ctrl = controller_with(params(0.1, 1.0, 0.0, 0.0), |c| c.turn = precision);
+        let mut rng = CountingRng::new(25);
+        let mut rates = vec![];
+        while ctrl.stats().steps_completed == 0 || ctrl.phase() == Phase::Turning {
+            let cmd = world.tick(&mut ctrl, &mut rng);
+            if ctrl.phase() == Phase::Turning {
+                rates.push(cmd.angular_rad_s);
+            }
+            assert!(rates.len() < 100);
+        }
+        (ctrl.bearing_rad(), world.pose.heading_rad, rates)
+    };
+    let (bearing, heading, rates) = run(TurnPrecision::Exact);
+    assert!(
+        (heading - bearing).abs() <= tolerance,
+        "{heading} vs {bearing}"
+    );
+    assert!(rates.last().unwrap().abs() < turn_rate, "{rates:?}");
+    let (bearing, heading, rates) = run(TurnPrecision::Overshoot);
+    assert!(rates.iter().all(|&r| r == turn_rate), "{rates:?}");
+    let past = heading - bearing;
+    assert!(past > tolerance && past < turn_rate * DT, "{past}");
+}

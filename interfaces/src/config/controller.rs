@@ -5,7 +5,7 @@ use std::f64::consts::PI;
 
 use serde::{Deserialize, Serialize};
 
-use super::{ConfigError, positive};
+use super::{ConfigError, ControllerChoices, positive};
 use crate::paper;
 use crate::robot::{EpuckGeometry, PROXIMITY_SENSORS};
 
@@ -39,6 +39,11 @@ pub struct ControllerConfig {
     /// Mounting angles of `ps0`..`ps7` (CCW positive). Sensors with `|angle| <= 90°` are the
     /// front/side sensors watched while driving; negative angles are the right side.
     pub proximity_angles_rad: [f64; PROXIMITY_SENSORS],
+    /// The controller's open modelling choices. Not part of `[controller]`: they are set
+    /// from the experiment's `[model.controller]` ([`super::ExperimentConfig::controller_config`]),
+    /// their one place in a file.
+    #[serde(skip)]
+    pub choices: ControllerChoices,
 }
 
 impl Default for ControllerConfig {
@@ -58,6 +63,7 @@ impl ControllerConfig {
             obstacle_threshold: 150.0,
             keep_bearing_on_equal: true,
             proximity_angles_rad: geometry.proximity_angles_rad,
+            choices: ControllerChoices::default(),
         }
     }
 

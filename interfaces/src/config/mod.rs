@@ -17,6 +17,7 @@
 #[cfg(feature = "ros")]
 pub mod args;
 pub mod controller;
+pub mod model;
 pub mod neighbourhood;
 pub mod pso;
 pub mod scenario;
@@ -28,6 +29,9 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 pub use controller::ControllerConfig;
+pub use model::{
+    Avoidance, ControllerChoices, ModelChoices, NeighbourComparison, StepOdometry, TurnPrecision,
+};
 pub use neighbourhood::Neighbourhood;
 pub use pso::PsoParams;
 pub use scenario::{BetweenEvaluations, Scenario, ScenarioPhase};
@@ -67,6 +71,9 @@ pub struct ExperimentConfig {
     /// Fixed controller settings. `None`: derived from `world.geometry` and
     /// `world.control_step_s` (top wheel speed, the e-puck's sensor layout).
     pub controller: Option<ControllerConfig>,
+    /// The open modelling choices (`[model.*]`, README "Model choices"): what §3–§4 leave
+    /// unsaid, each a named option with our reading as default.
+    pub model: ModelChoices,
     /// How a normalised particle maps to the four search parameters (§4.1).
     pub param_ranges: ParamRanges,
     /// The PSO constants (§4.1).
@@ -84,6 +91,7 @@ impl Default for ExperimentConfig {
             scenario: Scenario::paper_static(),
             world: WorldConfig::default(),
             controller: None,
+            model: ModelChoices::default(),
             param_ranges: ParamRanges::default(),
             pso: PsoParams::default(),
         }
@@ -154,13 +162,16 @@ pub(crate) fn non_negative(key: &str, v: f64) -> Result<(), ConfigError> {
 }
 
 impl ExperimentConfig {
-    /// The controller settings this run uses (explicit, or derived from the world).
+    /// The controller settings this run uses (explicit, or derived from the world), with
+    /// the controller's choices from `[model.controller]`.
     pub fn controller_config(&self) -> ControllerConfig {
-        self.controller.clone().unwrap_or_else(|| {
+        let mut c = self.controller.clone().unwrap_or_else(|| {
             let mut c = ControllerConfig::from_geometry(&self.world.geometry);
             c.control_step_s = self.world.control_step_s;
             c
-        })
+        });
+        c.choices = self.model.controller;
+        c
     }
 
     /// The world's seed, derived from the master seed (the same in the in-process run and

@@ -1,11 +1,13 @@
 //! The `swarm` command line. Thin: parse flags, build a configuration, call the driver,
-//! show progress, write files. One module per command: [`adapt`], [`launch`] (also
-//! `robot`), [`reproduce`] (also `aggregate`); `bench` is [`crate::bench`].
+//! show progress, write files. One module per command: [`adapt`], [`evaluate`],
+//! [`launch`] (also `robot`), [`reproduce`] (also `aggregate`); `bench` is
+//! [`crate::bench`].
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 
 pub mod adapt;
+pub mod evaluate;
 pub mod launch;
 pub mod reproduce;
 
@@ -28,6 +30,9 @@ enum Command {
     /// Run one complete adaptation (default: the paper's §4.1 set-up) and write
     /// iterations.csv, summary.json and config.toml into the output directory.
     Adapt(AdaptArgs),
+    /// Evaluate fixed search parameters (one set for all robots, or one per robot) M
+    /// times without adaptation: mean and standard error of individual and group fitness.
+    Evaluate(evaluate::EvaluateArgs),
     /// Print the default configuration as TOML (a starting point for --config).
     Config,
     /// Measure the wall time of one 50-robot, 120-s evaluation on one core.
@@ -53,6 +58,7 @@ pub fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Adapt(args) => adapt::adapt(&args),
+        Command::Evaluate(args) => evaluate::evaluate(&args),
         Command::Config => {
             print!("{}", ExperimentConfig::default().to_toml());
             Ok(())

@@ -1,10 +1,12 @@
 //! The in-process experiment: the adaptation loop ([`adaptation`]: world, 50 controllers and
-//! the swarm in one process, the reference the ROS 2 run is checked against), what a run
-//! writes to disk ([`record`]), what it shows meanwhile ([`progress`]), and the
+//! the swarm in one process, the reference the ROS 2 run is checked against), fixed
+//! parameters evaluated without adaptation ([`fixed`]), what a run writes to disk
+//! ([`record`]), what it shows meanwhile ([`progress`]), and the
 //! descriptive statistics of one iteration ([`stats`]). The configuration is
 //! [`ExperimentConfig`] (`epuck_interfaces::config`).
 
 pub mod adaptation;
+pub mod fixed;
 pub mod progress;
 pub mod record;
 pub mod stats;
