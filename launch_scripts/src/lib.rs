@@ -8,6 +8,7 @@
 //! - [`reproduction`]: the paper's grid of runs, stored, resumable and shardable;
 //! - [`analysis`]: tables, statistics (ANOVA, t-tests), figures and `REPORT.md` from a
 //!   grid's runs;
+//! - [`study`]: studies of the model (the fitness landscape of fixed parameters);
 //! - [`bench`]: the evaluation benchmark (`swarm bench`);
 //! - [`cli`]: the `swarm` command line.
 
@@ -17,4 +18,5 @@ pub mod cli;
 pub mod experiment;
 pub mod launch;
 pub mod reproduction;
+pub mod study;
 pub use epuck_interfaces::seeds;

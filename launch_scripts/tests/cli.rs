@@ -343,3 +343,94 @@ fn evaluate_fixed_parameters_end_to_end() {
     ]));
     assert!(e.contains("--evaluations must be between 1"), "{e}");
 }
+
+#[test]
+fn landscape_tiny_end_to_end_threads_shards_and_resume() {
+    let dir = tempfile::tempdir().unwrap();
+    let tiny = [
+        "--robots",
+        "4",
+        "--evaluation-s",
+        "4",
+        "--levels",
+        "2",
+        "--evaluations",
+        "2",
+        "--quiet",
+    ];
+    let run = |out: &Path, extra: &[&str]| {
+        let mut args = vec!["landscape", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(&tiny);
+        args.extend_from_slice(extra);
+        let o = swarm(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).to_string()
+    };
+    let outputs = |out: &Path| {
+        (
+            std::fs::read_to_string(out.join("landscape.csv")).unwrap(),
+            std::fs::read_to_string(out.join("landscape.json")).unwrap(),
+        )
+    };
+    let one = dir.path().join("one");
+    let stdout = run(&one, &["--threads", "1"]);
+    assert!(stdout.contains("rank correlation"), "{stdout}");
+    let reference = outputs(&one);
+    assert_eq!(reference.0.lines().count(), 1 + 16);
+    for f in [
+        "landscape-individual-max.png",
+        "landscape-individual-max.svg",
+        "landscape-group-max.png",
+        "landscape-group-max.svg",
+    ] {
+        assert!(
+            one.join("figures").join(f).metadata().unwrap().len() > 0,
+            "{f}"
+        );
+    }
+
+    let two = dir.path().join("two");
+    run(&two, &["--threads", "2"]);
+    assert_eq!(outputs(&two), reference, "2 threads");
+
+    let sharded = dir.path().join("sharded");
+    let first = run(&sharded, &["--shard", "1/2"]);
+    assert!(first.contains("not stored yet"), "{first}");
+    assert!(!sharded.join("landscape.csv").exists());
+    run(&sharded, &["--shard", "2/2"]);
+    assert_eq!(outputs(&sharded), reference, "2 shards");
+
+    // Interrupted: one chunk never written, another cut off mid-write. The rerun
+    // evaluates exactly those again.
+    std::fs::remove_file(one.join("points/chunk-0001.json")).unwrap();
+    std::fs::write(one.join("points/chunk-0002.json"), b"{\"digest\": 1").unwrap();
+    std::fs::remove_file(one.join("landscape.csv")).unwrap();
+    let resumed = run(&one, &[]);
+    assert!(resumed.starts_with("2 chunks"), "{resumed}");
+    assert!(resumed.contains("2 were already stored"), "{resumed}");
+    assert_eq!(outputs(&one), reference, "resumed");
+
+    // Another landscape in the same directory is refused; bounds are clear errors.
+    let o = swarm(&[
+        "landscape",
+        "--out",
+        one.to_str().unwrap(),
+        "--levels",
+        "3",
+        "--quiet",
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("different landscape"));
+    let o = swarm(&[
+        "landscape",
+        "--out",
+        one.to_str().unwrap(),
+        "--levels",
+        "100",
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(
+        !o.status.success() && e.contains("levels must be between"),
+        "{e}"
+    );
+}

@@ -50,6 +50,9 @@ fn raw_csv(records: &[(Job, RunRecord)]) -> Result<Vec<u8>> {
     Ok(out)
 }
 
+/// The file of the §4.2 selections, one row per run.
+pub const BEST_FOUND_CSV: &str = "best_found.csv";
+
 /// A row of `best_found.csv`: the §4.2 selection of one run.
 #[derive(Serialize)]
 struct BestFoundRow<'a> {
@@ -116,7 +119,7 @@ pub fn write_outputs(
             group_fitness_mean: b.group_fitness_mean(),
         }
     });
-    write_atomic(&dir.join("best_found.csv"), &csv_bytes(best)?)?;
+    write_atomic(&dir.join(BEST_FOUND_CSV), &csv_bytes(best)?)?;
     write_atomic(&dir.join("curves.csv"), &csv_bytes(&agg.curves)?)?;
     write_atomic(&dir.join("final.csv"), &csv_bytes(&agg.final_rows)?)?;
     write_atomic(

@@ -1,6 +1,6 @@
 //! The `swarm` command line. Thin: parse flags, build a configuration, call the driver,
 //! show progress, write files. One module per command: [`adapt`], [`evaluate`],
-//! [`launch`] (also `robot`), [`reproduce`] (also `aggregate`); `bench` is
+//! [`landscape`], [`launch`] (also `robot`), [`reproduce`] (also `aggregate`); `bench` is
 //! [`crate::bench`].
 
 use anyhow::Result;
@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 
 pub mod adapt;
 pub mod evaluate;
+pub mod landscape;
 pub mod launch;
 pub mod reproduce;
 
@@ -33,6 +34,10 @@ enum Command {
     /// Evaluate fixed search parameters (one set for all robots, or one per robot) M
     /// times without adaptation: mean and standard error of individual and group fitness.
     Evaluate(evaluate::EvaluateArgs),
+    /// The fitness landscape: every robot running the same fixed parameters, over a grid
+    /// of the four parameters (default 6 levels each, 4 evaluations per point); CSV, optima,
+    /// rank correlation of individual and group fitness, heat maps. Resumable, shardable.
+    Landscape(landscape::LandscapeArgs),
     /// Print the default configuration as TOML (a starting point for --config).
     Config,
     /// Measure the wall time of one 50-robot, 120-s evaluation on one core.
@@ -59,6 +64,7 @@ pub fn main() -> Result<()> {
     match cli.command {
         Command::Adapt(args) => adapt::adapt(&args),
         Command::Evaluate(args) => evaluate::evaluate(&args),
+        Command::Landscape(args) => landscape::landscape(&args),
         Command::Config => {
             print!("{}", ExperimentConfig::default().to_toml());
             Ok(())

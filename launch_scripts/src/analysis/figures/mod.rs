@@ -1,6 +1,6 @@
 //! Figures for the reproduction report: line charts of mean ± standard error over time
-//! (optionally split into two panels with independent y axes, like Fig. 4 of Pugh & Martinoli)
-//! and grouped bar charts with error bars.
+//! (optionally split into two panels with independent y axes, like Fig. 4 of Pugh & Martinoli),
+//! grouped bar charts with error bars, and panels of heat maps (the fitness landscape).
 //!
 //! Every function writes both `<stem>.png` and `<stem>.svg` (1000×650 px, white background).
 //! All text is set in DejaVu Sans, embedded in the binary and registered with plotters'
@@ -131,15 +131,25 @@ pub fn bar_chart(stem: &Path, chart: &BarChart) -> Result<(), PlotError> {
     write_figure(stem, &plan)
 }
 
+/// Draws panels of heat maps (one colour scale) to `<stem>.png` and `<stem>.svg`.
+pub fn heat_maps(stem: &Path, grid: &HeatMapGrid) -> Result<(), PlotError> {
+    ensure_font()?;
+    let plan = plan_heat_maps(grid)?;
+    write_figure(stem, &plan)
+}
+
 #[macro_use]
 mod style;
 mod bar;
+mod heatmap;
 mod layout;
 mod line;
 #[cfg(test)]
 mod tests;
 
 use bar::*;
+use heatmap::*;
+pub use heatmap::{HeatMapGrid, HeatMapPanel};
 use layout::*;
 use line::*;
 use style::*;

@@ -1,0 +1,567 @@
+//! The fitness landscape (issue #9, the paper's outlook "the parameter landscape of final
+//! solutions"): a full grid over the four parameters in the PSO's normalised space, every
+//! robot running the same parameters (homogeneous), `M` evaluations per point, both
+//! fitness measures.
+//!
+//! Every point runs in the same world (the base configuration's seed: same placement, same
+//! targets, same noise streams): common random numbers, so two points differ by their
+//! parameters and not by the luck of their arenas. The points are stored in chunks (one per
+//! (step, range) pair of levels, written atomically when done), so a run is resumable and
+//! shardable (`--shard K/N` takes chunks `c` with `c mod N = K − 1`), and the results do
+//! not depend on the thread count.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use anyhow::{Context, Result, bail};
+use epuck_interfaces::config::{ExperimentConfig, PARAM_COUNT, PARAM_NAMES};
+use epuck_search::SearchParams;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::experiment::fixed::{MeanSem, evaluate_fixed};
+use crate::experiment::record::write_atomic;
+use crate::reproduction::grid::{Shard, fnv1a};
+
+/// Levels per dimension by default (6⁴ = 1296 points).
+pub const DEFAULT_LEVELS: usize = 6;
+/// Evaluations per point by default.
+pub const DEFAULT_EVALUATIONS: usize = 4;
+/// Bounds checked before anything is allocated: 16⁴ = 65 536 points.
+pub const MAX_LEVELS: usize = 16;
+pub const MAX_EVALUATIONS: usize = 1000;
+
+pub const SPEC_JSON: &str = "landscape-spec.json";
+pub const LANDSCAPE_CSV: &str = "landscape.csv";
+pub const LANDSCAPE_JSON: &str = "landscape.json";
+
+/// What defines a landscape; stored in its directory, a resumed or sharded run must
+/// present the same one.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LandscapeSpec {
+    /// Levels per dimension, evenly spaced over [0, 1] (both ends included).
+    pub levels: usize,
+    /// Evaluations per point (consecutive, in one arena, as an adaptation's).
+    pub evaluations: usize,
+    /// The world, controller, ranges and seed of every point.
+    pub base: ExperimentConfig,
+}
+
+impl LandscapeSpec {
+    pub fn validate(&self) -> Result<()> {
+        if !(2..=MAX_LEVELS).contains(&self.levels) {
+            bail!(
+                "levels must be between 2 and {MAX_LEVELS}, got {}",
+                self.levels
+            );
+        }
+        if !(1..=MAX_EVALUATIONS).contains(&self.evaluations) {
+            bail!(
+                "evaluations per point must be between 1 and {MAX_EVALUATIONS}, got {}",
+                self.evaluations
+            );
+        }
+        self.base.validate()?;
+        Ok(())
+    }
+
+    pub fn points(&self) -> usize {
+        self.levels.pow(PARAM_COUNT as u32)
+    }
+
+    /// Chunks: one per (step, range) pair of levels, `levels²` points each.
+    pub fn chunks(&self) -> usize {
+        self.levels * self.levels
+    }
+
+    /// The normalised level value `k / (levels − 1)`.
+    pub fn level(&self, k: usize) -> f64 {
+        k as f64 / (self.levels - 1) as f64
+    }
+
+    /// Point `p`'s level indices, step slowest, ccw fastest.
+    pub fn indices(&self, p: usize) -> [usize; PARAM_COUNT] {
+        let l = self.levels;
+        [p / (l * l * l), (p / (l * l)) % l, (p / l) % l, p % l]
+    }
+
+    pub fn normalised(&self, p: usize) -> [f64; PARAM_COUNT] {
+        self.indices(p).map(|k| self.level(k))
+    }
+
+    fn digest(&self) -> u64 {
+        fnv1a(&serde_json::to_vec(self).expect("a spec serialises"))
+    }
+
+    fn chunk_path(dir: &Path, chunk: usize) -> PathBuf {
+        dir.join("points").join(format!("chunk-{chunk:04}.json"))
+    }
+}
+
+/// One point's measurements.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PointResult {
+    pub point: usize,
+    pub normalised: [f64; PARAM_COUNT],
+    pub params: SearchParams,
+    /// Individual fitness of each evaluation (mean over robots).
+    pub individual: Vec<f64>,
+    /// Targets found in each evaluation.
+    pub group: Vec<u64>,
+}
+
+impl PointResult {
+    pub fn individual_stats(&self) -> MeanSem {
+        mean_sem(&self.individual)
+    }
+    pub fn group_stats(&self) -> MeanSem {
+        mean_sem(&self.group.iter().map(|&g| g as f64).collect::<Vec<_>>())
+    }
+}
+
+fn mean_sem(v: &[f64]) -> MeanSem {
+    let (mean, sem) = crate::experiment::stats::mean_and_sem(v);
+    MeanSem { mean, sem }
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct Chunk {
+    digest: u64,
+    chunk: usize,
+    points: Vec<PointResult>,
+}
+
+fn evaluate_point(spec: &LandscapeSpec, p: usize) -> Result<PointResult> {
+    let normalised = spec.normalised(p);
+    let params = spec.base.param_ranges.scale(&normalised)?;
+    let fixed = evaluate_fixed(
+        spec.base.clone(),
+        &[params],
+        spec.evaluations,
+        |_, _| Ok(()),
+    )
+    .with_context(|| format!("landscape point {p} ({normalised:?})"))?;
+    Ok(PointResult {
+        point: p,
+        normalised,
+        params,
+        individual: fixed
+            .evaluations
+            .iter()
+            .map(|e| e.individual_mean_sem().0)
+            .collect(),
+        group: fixed.evaluations.iter().map(|e| e.targets_found).collect(),
+    })
+}
+
+fn load_chunk(spec: &LandscapeSpec, dir: &Path, chunk: usize) -> Option<Vec<PointResult>> {
+    let bytes = fs::read(LandscapeSpec::chunk_path(dir, chunk)).ok()?;
+    let c: Chunk = serde_json::from_slice(&bytes).ok()?;
+    let per = spec.levels * spec.levels;
+    (c.digest == spec.digest()
+        && c.chunk == chunk
+        && c.points.len() == per
+        && c.points
+            .iter()
+            .enumerate()
+            .all(|(i, r)| r.point == chunk * per + i && r.individual.len() == spec.evaluations))
+    .then_some(c.points)
+}
+
+/// Write the spec into `dir`, or check that the stored one is the same.
+pub fn prepare_dir(dir: &Path, spec: &LandscapeSpec) -> Result<()> {
+    let path = dir.join(SPEC_JSON);
+    if path.exists() {
+        let text =
+            fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+        let stored: LandscapeSpec = serde_json::from_str(&text)
+            .with_context(|| format!("{} is not a landscape description", path.display()))?;
+        if stored != *spec {
+            bail!(
+                "{} holds a different landscape (levels, evaluations or configuration); use another --out",
+                dir.display()
+            );
+        }
+        return Ok(());
+    }
+    fs::create_dir_all(dir.join("points"))
+        .with_context(|| format!("creating {}", dir.display()))?;
+    write_atomic(&path, &serde_json::to_vec_pretty(spec)?)
+}
+
+/// How a call to [`run_landscape`] ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LandscapeProgress {
+    pub already_stored: usize,
+    pub completed: usize,
+    pub remaining: usize,
+}
+
+/// Evaluate every missing chunk of `shard` with `threads` workers (0: one per core);
+/// `on_point` is called after each point (progress). Stops between points once `stop`.
+pub fn run_landscape(
+    dir: &Path,
+    spec: &LandscapeSpec,
+    shard: Shard,
+    threads: usize,
+    stop: &AtomicBool,
+    on_point: &(dyn Fn() + Sync),
+) -> Result<LandscapeProgress> {
+    spec.validate()?;
+    prepare_dir(dir, spec)?;
+    let mine: Vec<usize> = (0..spec.chunks())
+        .filter(|c| c % shard.count == shard.index)
+        .collect();
+    let pending: Vec<usize> = mine
+        .iter()
+        .copied()
+        .filter(|&c| load_chunk(spec, dir, c).is_none())
+        .collect();
+    let per = spec.levels * spec.levels;
+    let completed = AtomicUsize::new(0);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("starting worker threads")?;
+    pool.install(|| {
+        pending.par_iter().try_for_each(|&chunk| -> Result<()> {
+            let mut points = Vec::with_capacity(per);
+            for p in chunk * per..(chunk + 1) * per {
+                if stop.load(Ordering::Relaxed) {
+                    return Ok(());
+                }
+                points.push(evaluate_point(spec, p)?);
+                on_point();
+            }
+            let record = Chunk {
+                digest: spec.digest(),
+                chunk,
+                points,
+            };
+            write_atomic(
+                &LandscapeSpec::chunk_path(dir, chunk),
+                &serde_json::to_vec(&record)?,
+            )?;
+            completed.fetch_add(1, Ordering::Relaxed);
+            Ok(())
+        })
+    })?;
+    let completed = completed.into_inner();
+    Ok(LandscapeProgress {
+        already_stored: mine.len() - pending.len(),
+        completed,
+        remaining: pending.len() - completed,
+    })
+}
+
+/// Every point, if every chunk is stored; else the missing chunks.
+pub fn load_all(dir: &Path, spec: &LandscapeSpec) -> Result<Vec<PointResult>, Vec<usize>> {
+    let mut points = Vec::with_capacity(spec.points());
+    let mut missing = Vec::new();
+    for c in 0..spec.chunks() {
+        match load_chunk(spec, dir, c) {
+            Some(p) => points.extend(p),
+            None => missing.push(c),
+        }
+    }
+    if missing.is_empty() {
+        Ok(points)
+    } else {
+        Err(missing)
+    }
+}
+
+/// Where a measure peaks, and what the other measure is there.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Optimum {
+    pub point: usize,
+    pub normalised: [f64; PARAM_COUNT],
+    pub params: SearchParams,
+    pub individual: MeanSem,
+    pub group: MeanSem,
+}
+
+/// `landscape.json`: the optima and the alignment of the two measures (§5: "the
+/// individual and group fitness metrics are well-aligned").
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LandscapeSummary {
+    pub points: usize,
+    pub evaluations_per_point: usize,
+    pub best_individual: Optimum,
+    pub best_group: Optimum,
+    /// Spearman's rank correlation of the points' mean individual and mean group fitness.
+    pub spearman_individual_group: f64,
+    /// Pearson's correlation of the same means.
+    pub pearson_individual_group: f64,
+}
+
+fn optimum(points: &[PointResult], key: impl Fn(&PointResult) -> f64) -> Optimum {
+    // Highest mean; ties to the lowest index (deterministic).
+    let best = points
+        .iter()
+        .fold(&points[0], |b, p| if key(p) > key(b) { p } else { b });
+    Optimum {
+        point: best.point,
+        normalised: best.normalised,
+        params: best.params,
+        individual: best.individual_stats(),
+        group: best.group_stats(),
+    }
+}
+
+/// Ranks with ties given their mean rank (1-based).
+pub fn ranks(values: &[f64]) -> Vec<f64> {
+    let mut order: Vec<usize> = (0..values.len()).collect();
+    order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
+    let mut out = vec![0.0; values.len()];
+    let mut i = 0;
+    while i < order.len() {
+        let mut j = i;
+        while j + 1 < order.len() && values[order[j + 1]] == values[order[i]] {
+            j += 1;
+        }
+        let rank = (i + j) as f64 / 2.0 + 1.0;
+        for &k in &order[i..=j] {
+            out[k] = rank;
+        }
+        i = j + 1;
+    }
+    out
+}
+
+/// Pearson's correlation coefficient (NaN if either side has no spread).
+pub fn pearson(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len().min(y.len()) as f64;
+    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+    for (a, b) in x.iter().zip(y) {
+        sxy += (a - mx) * (b - my);
+        sxx += (a - mx) * (a - mx);
+        syy += (b - my) * (b - my);
+    }
+    sxy / (sxx * syy).sqrt()
+}
+
+pub fn summarise(spec: &LandscapeSpec, points: &[PointResult]) -> LandscapeSummary {
+    let ind: Vec<f64> = points.iter().map(|p| p.individual_stats().mean).collect();
+    let grp: Vec<f64> = points.iter().map(|p| p.group_stats().mean).collect();
+    LandscapeSummary {
+        points: points.len(),
+        evaluations_per_point: spec.evaluations,
+        best_individual: optimum(points, |p| p.individual_stats().mean),
+        best_group: optimum(points, |p| p.group_stats().mean),
+        spearman_individual_group: pearson(&ranks(&ind), &ranks(&grp)),
+        pearson_individual_group: pearson(&ind, &grp),
+    }
+}
+
+/// One row of `landscape.csv`.
+#[derive(Debug, Serialize)]
+struct Row {
+    point: usize,
+    n_step_size: f64,
+    n_rl_range: f64,
+    n_cw_limit: f64,
+    n_ccw_limit: f64,
+    step_size_m: f64,
+    rl_range_m: f64,
+    cw_limit_rad: f64,
+    ccw_limit_rad: f64,
+    individual_mean: f64,
+    individual_sem: f64,
+    group_mean: f64,
+    group_sem: f64,
+}
+
+/// How a heat-map cell summarises the two dimensions it does not show.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
+pub enum Reduce {
+    Max,
+    Mean,
+}
+
+/// The (x, y) dimension pairs of the heat maps.
+pub const PAIRS: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
+
+/// A heat-map panel per pair of dimensions, each cell the max or mean of `value` over the
+/// other two.
+pub fn panels(
+    spec: &LandscapeSpec,
+    points: &[PointResult],
+    value: impl Fn(&PointResult) -> f64,
+    reduce: Reduce,
+    overlay: &[[f64; PARAM_COUNT]],
+) -> Vec<crate::analysis::figures::HeatMapPanel> {
+    let l = spec.levels;
+    PAIRS
+        .iter()
+        .map(|&(dx, dy)| {
+            let mut acc = vec![vec![(f64::NEG_INFINITY, 0.0, 0usize); l]; l];
+            for p in points {
+                let k = spec.indices(p.point);
+                let v = value(p);
+                let cell = &mut acc[k[dy]][k[dx]];
+                cell.0 = cell.0.max(v);
+                cell.1 += v;
+                cell.2 += 1;
+            }
+            let values = acc
+                .iter()
+                .map(|row| {
+                    row.iter()
+                        .map(|&(max, sum, n)| match reduce {
+                            Reduce::Max => max,
+                            Reduce::Mean => sum / n.max(1) as f64,
+                        })
+                        .collect()
+                })
+                .collect();
+            crate::analysis::figures::HeatMapPanel {
+                x_label: format!("{} (normalised)", PARAM_NAMES[dx]),
+                y_label: format!("{} (normalised)", PARAM_NAMES[dy]),
+                levels: (0..l).map(|k| spec.level(k)).collect(),
+                values,
+                overlay: overlay.iter().map(|o| (o[dx], o[dy])).collect(),
+            }
+        })
+        .collect()
+}
+
+/// Write `landscape.csv`, `landscape.json` and the heat maps (`figures/`).
+pub fn write_outputs(
+    dir: &Path,
+    spec: &LandscapeSpec,
+    points: &[PointResult],
+    reduce: Reduce,
+    overlay: &[[f64; PARAM_COUNT]],
+) -> Result<LandscapeSummary> {
+    let mut csv_bytes = Vec::new();
+    {
+        let mut w = csv::Writer::from_writer(&mut csv_bytes);
+        for p in points {
+            let (i, g) = (p.individual_stats(), p.group_stats());
+            let [a, b, c, d] = p.normalised;
+            w.serialize(Row {
+                point: p.point,
+                n_step_size: a,
+                n_rl_range: b,
+                n_cw_limit: c,
+                n_ccw_limit: d,
+                step_size_m: p.params.step_size_m,
+                rl_range_m: p.params.rl_range_m,
+                cw_limit_rad: p.params.cw_limit_rad,
+                ccw_limit_rad: p.params.ccw_limit_rad,
+                individual_mean: i.mean,
+                individual_sem: i.sem,
+                group_mean: g.mean,
+                group_sem: g.sem,
+            })?;
+        }
+        w.flush()?;
+    }
+    write_atomic(&dir.join(LANDSCAPE_CSV), &csv_bytes)?;
+    let summary = summarise(spec, points);
+    write_atomic(
+        &dir.join(LANDSCAPE_JSON),
+        &serde_json::to_vec_pretty(&summary)?,
+    )?;
+    let figures = dir.join("figures");
+    fs::create_dir_all(&figures).with_context(|| format!("creating {}", figures.display()))?;
+    let how = match reduce {
+        Reduce::Max => "max",
+        Reduce::Mean => "mean",
+    };
+    for (name, label, value) in [
+        (
+            "individual",
+            "individual fitness",
+            (&|p: &PointResult| p.individual_stats().mean) as &dyn Fn(&PointResult) -> f64,
+        ),
+        (
+            "group",
+            "group fitness (targets found per evaluation)",
+            &|p: &PointResult| p.group_stats().mean,
+        ),
+    ] {
+        let panels = panels(spec, points, value, reduce, overlay);
+        let title = format!("Landscape of {label}");
+        let caption = format!(
+            "{} points × {} evaluations, all robots alike; cell: {how} over the other two{}",
+            points.len(),
+            spec.evaluations,
+            if overlay.is_empty() {
+                String::new()
+            } else {
+                format!("; dots: {} best-found solutions", overlay.len())
+            }
+        );
+        crate::analysis::figures::heat_maps(
+            &figures.join(format!("landscape-{name}-{how}")),
+            &crate::analysis::figures::HeatMapGrid {
+                title: &title,
+                caption: &caption,
+                columns: 3,
+                panels: &panels,
+            },
+        )?;
+    }
+    Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn point_indices_cover_the_grid_in_order() {
+        let spec = LandscapeSpec {
+            levels: 3,
+            evaluations: 1,
+            base: ExperimentConfig::default(),
+        };
+        assert_eq!(spec.points(), 81);
+        assert_eq!(spec.indices(0), [0, 0, 0, 0]);
+        assert_eq!(spec.indices(1), [0, 0, 0, 1]);
+        assert_eq!(spec.indices(80), [2, 2, 2, 2]);
+        assert_eq!(spec.indices(27 + 9 + 3 + 1), [1, 1, 1, 1]);
+        assert_eq!(spec.normalised(80), [1.0; 4]);
+        // A chunk is one (step, range) pair: its points share the first two indices.
+        let per = 9;
+        for c in 0..spec.chunks() {
+            let first = spec.indices(c * per);
+            for p in c * per..(c + 1) * per {
+                assert_eq!(spec.indices(p)[..2], first[..2]);
+            }
+        }
+    }
+
+    #[test]
+    fn ranks_and_correlations() {
+        assert_eq!(ranks(&[3.0, 1.0, 2.0, 2.0]), vec![4.0, 1.0, 2.5, 2.5]);
+        assert!((pearson(&[1.0, 2.0, 3.0], &[2.0, 4.0, 6.0]) - 1.0).abs() < 1e-12);
+        assert!((pearson(&[1.0, 2.0, 3.0], &[3.0, 2.0, 1.0]) + 1.0).abs() < 1e-12);
+        assert!(pearson(&[1.0, 1.0], &[1.0, 2.0]).is_nan());
+    }
+
+    #[test]
+    fn bounds_are_checked_before_allocating() {
+        let mut spec = LandscapeSpec {
+            levels: 1,
+            evaluations: 1,
+            base: ExperimentConfig::default(),
+        };
+        assert!(spec.validate().unwrap_err().to_string().contains("levels"));
+        spec.levels = MAX_LEVELS + 1;
+        assert!(spec.validate().is_err());
+        spec.levels = 2;
+        spec.evaluations = 0;
+        assert!(
+            spec.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("evaluations")
+        );
+    }
+}
