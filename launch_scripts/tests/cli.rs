@@ -434,3 +434,74 @@ fn landscape_tiny_end_to_end_threads_shards_and_resume() {
         "{e}"
     );
 }
+
+#[test]
+fn sensitivity_tiny_end_to_end_threads_shards_and_resume() {
+    let dir = tempfile::tempdir().unwrap();
+    let tiny = [
+        "--robots",
+        "4",
+        "--evaluation-s",
+        "4",
+        "--iterations",
+        "6",
+        "--runs",
+        "2",
+        "--factors",
+        "turn,found_radius",
+        "--quiet",
+    ];
+    let run = |out: &Path, extra: &[&str]| {
+        let mut args = vec!["sensitivity", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(&tiny);
+        args.extend_from_slice(extra);
+        let o = swarm(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).to_string()
+    };
+    let outputs = |out: &Path| {
+        (
+            std::fs::read_to_string(out.join("sensitivity.csv")).unwrap(),
+            std::fs::read_to_string(out.join("SENSITIVITY.md")).unwrap(),
+        )
+    };
+    let one = dir.path().join("one");
+    let stdout = run(&one, &["--threads", "1"]);
+    assert!(stdout.contains("4 levels analysed"), "{stdout}");
+    let reference = outputs(&one);
+    // default + turn=overshoot + found_radius half and double, two neighbourhoods each.
+    assert_eq!(reference.0.lines().count(), 1 + 4 * 2, "{}", reference.0);
+    assert!(
+        reference.1.contains("| turn | overshoot | ibest |"),
+        "{}",
+        reference.1
+    );
+    for f in ["tornado-group-change.png", "tornado-group-change.svg"] {
+        assert!(one.join("figures").join(f).metadata().unwrap().len() > 0);
+    }
+    let two = dir.path().join("two");
+    run(&two, &["--threads", "2"]);
+    assert_eq!(outputs(&two), reference, "2 threads");
+    let sharded = dir.path().join("sharded");
+    let first = run(&sharded, &["--shard", "1/2"]);
+    assert!(first.contains("not stored yet"), "{first}");
+    run(&sharded, &["--shard", "2/2"]);
+    assert_eq!(outputs(&sharded), reference, "2 shards");
+    // Interrupted: a run never stored and one cut off mid-write are run again.
+    let runs = one.join("cells/turn=overshoot/runs/static-ibest");
+    std::fs::remove_file(runs.join("run-0000.json")).unwrap();
+    std::fs::write(runs.join("run-0001.json"), b"{\"scenario\":").unwrap();
+    let resumed = run(&one, &[]);
+    assert!(resumed.starts_with("2 runs of 4 levels"), "{resumed}");
+    assert_eq!(outputs(&one), reference, "resumed");
+    // Unknown factors are refused by name.
+    let o = swarm(&[
+        "sensitivity",
+        "--factors",
+        "colour",
+        "--out",
+        one.to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(!o.status.success() && e.contains("colour"), "{e}");
+}

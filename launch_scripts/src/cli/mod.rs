@@ -1,6 +1,6 @@
 //! The `swarm` command line. Thin: parse flags, build a configuration, call the driver,
 //! show progress, write files. One module per command: [`adapt`], [`evaluate`],
-//! [`landscape`], [`launch`] (also `robot`), [`reproduce`] (also `aggregate`); `bench` is
+//! [`landscape`], [`sensitivity`], [`launch`] (also `robot`), [`reproduce`] (also `aggregate`); `bench` is
 //! [`crate::bench`].
 
 use anyhow::Result;
@@ -11,6 +11,7 @@ pub mod evaluate;
 pub mod landscape;
 pub mod launch;
 pub mod reproduce;
+pub mod sensitivity;
 
 use crate::bench;
 use crate::experiment::ExperimentConfig;
@@ -38,6 +39,10 @@ enum Command {
     /// of the four parameters (default 6 levels each, 4 evaluations per point); CSV, optima,
     /// rank correlation of individual and group fitness, heat maps. Resumable, shardable.
     Landscape(landscape::LandscapeArgs),
+    /// One factor at a time over the open modelling choices: for every level, full
+    /// adaptations (default 30 runs × ibest, gbest); changes with 95 % CIs, a tornado chart
+    /// and SENSITIVITY.md. Resumable, shardable.
+    Sensitivity(sensitivity::SensitivityArgs),
     /// Print the default configuration as TOML (a starting point for --config).
     Config,
     /// Measure the wall time of one 50-robot, 120-s evaluation on one core.
@@ -65,6 +70,7 @@ pub fn main() -> Result<()> {
         Command::Adapt(args) => adapt::adapt(&args),
         Command::Evaluate(args) => evaluate::evaluate(&args),
         Command::Landscape(args) => landscape::landscape(&args),
+        Command::Sensitivity(args) => sensitivity::sensitivity(&args),
         Command::Config => {
             print!("{}", ExperimentConfig::default().to_toml());
             Ok(())

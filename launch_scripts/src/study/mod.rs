@@ -1,4 +1,6 @@
 //! Studies of the model beyond one reproduction (issue #9): [`landscape`], the fitness of
-//! fixed homogeneous parameters over a grid of the four parameters.
+//! fixed homogeneous parameters over a grid of the four parameters; [`sensitivity`], one
+//! factor at a time over the open modelling choices.
 
 pub mod landscape;
+pub mod sensitivity;

@@ -1,0 +1,285 @@
+//! `swarm sensitivity`: one factor at a time over the open modelling choices
+//! ([`crate::study::sensitivity`]); tables, a tornado chart and `SENSITIVITY.md`.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use epuck_interfaces::config::args::ExperimentArgs;
+use indicatif::{ProgressBar, ProgressStyle};
+use pso_adapter::Neighbourhood;
+
+use crate::analysis::figures::{BarChart, BarSeries, bar_chart};
+use crate::experiment::record::write_atomic;
+use crate::reproduction::grid::{BestFoundSpec, Shard};
+use crate::reproduction::runs::{Progress, load_all, prepare_dir, run_grid};
+use crate::study::sensitivity::{DEFAULT_RUNS, LevelRow, SensitivitySpec, all_factors, cell_rows};
+
+#[derive(Debug, Args)]
+pub struct SensitivityArgs {
+    #[command(flatten)]
+    pub experiment: ExperimentArgs,
+    /// Runs per level and neighbourhood (each a full adaptation plus best-found selection).
+    #[arg(long, default_value_t = DEFAULT_RUNS)]
+    pub runs: usize,
+    /// Neighbourhoods of every level.
+    #[arg(long, value_delimiter = ',', default_value = "ibest,gbest")]
+    pub neighbourhoods: Vec<Neighbourhood>,
+    /// Factors to vary (comma-separated) [default: all]; `--list-factors` shows them.
+    #[arg(long, value_delimiter = ',')]
+    pub factors: Option<Vec<String>>,
+    /// Print every factor with its levels and key, then exit.
+    #[arg(long)]
+    pub list_factors: bool,
+    /// Master seed of the runs' seeds (the same in every level).
+    #[arg(long, default_value_t = 2007)]
+    pub master_seed: u64,
+    /// Output directory (resumable: rerun the same command to continue).
+    #[arg(long, default_value = "runs/sensitivity", value_name = "DIR")]
+    pub out: PathBuf,
+    /// Worker threads (0: one per core). Results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Run only shard K of N of every level's runs.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<Shard>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Progress over every cell of the study: the total is known up front.
+struct Bar {
+    bar: ProgressBar,
+    runs_done: AtomicUsize,
+    runs_total: usize,
+}
+
+impl Progress for Bar {
+    fn start(&self, _pending_runs: usize, _pending_evaluations: u64) {}
+    fn evaluations(&self, n: u64) {
+        self.bar.inc(n);
+    }
+    fn run_done(&self) {
+        let done = self.runs_done.fetch_add(1, Ordering::Relaxed) + 1;
+        self.bar
+            .set_message(format!("{done}/{} runs", self.runs_total));
+    }
+    fn rejected(&self, reason: &str) {
+        crate::experiment::println_above(&self.bar, format!("warning: {reason}"));
+    }
+}
+
+fn list_factors() {
+    for f in all_factors() {
+        let levels: Vec<&str> = f.levels.iter().map(|l| l.name.as_str()).collect();
+        println!(
+            "{:22} {:42} {} (default first)",
+            f.name,
+            f.key,
+            levels.join(" | ")
+        );
+    }
+}
+
+pub fn sensitivity(args: &SensitivityArgs) -> Result<()> {
+    if args.list_factors {
+        list_factors();
+        return Ok(());
+    }
+    let base = args.experiment.load()?;
+    let spec = SensitivitySpec {
+        master_seed: args.master_seed,
+        runs: args.runs,
+        scenario: base.scenario.clone(),
+        neighbourhoods: args.neighbourhoods.clone(),
+        factors: args
+            .factors
+            .clone()
+            .unwrap_or_else(|| all_factors().iter().map(|f| f.name.to_string()).collect()),
+        base,
+        best_found: BestFoundSpec::default(),
+    };
+    spec.validate()?;
+    let cells = spec.cells(&args.out);
+    let shard = args.shard.unwrap_or_default();
+    let mut pending_runs = 0;
+    let mut pending_evaluations = 0;
+    for cell in &cells {
+        cell.grid.validate()?;
+        prepare_dir(&cell.dir, &cell.grid)?;
+        let missing = load_all(&cell.dir, &cell.grid).missing;
+        let all = cell.grid.jobs();
+        let mine = shard.select(all.clone());
+        let n = missing.iter().filter(|j| mine.contains(j)).count();
+        pending_runs += n;
+        pending_evaluations += n as u64 * cell.grid.evaluations_per_run();
+    }
+    write_atomic(
+        &args.out.join("sensitivity-spec.json"),
+        &serde_json::to_vec_pretty(&spec)?,
+    )?;
+    epuck_interfaces::dds::on_interrupt("swarm sensitivity", || {
+        STOP.store(true, Ordering::SeqCst);
+        eprintln!("\nstopping: finished runs are stored; rerun the same command to continue");
+    });
+    let bar = Bar {
+        bar: if args.quiet {
+            ProgressBar::hidden()
+        } else {
+            ProgressBar::new(pending_evaluations)
+        },
+        runs_done: AtomicUsize::new(0),
+        runs_total: pending_runs,
+    };
+    bar.bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {msg}, {per_sec} evaluations, ETA {eta_precise}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    let started = Instant::now();
+    for cell in &cells {
+        run_grid(&cell.dir, &cell.grid, shard, args.threads, &STOP, &bar).with_context(|| {
+            format!(
+                "level {} of {}",
+                cell.level,
+                cell.factor.unwrap_or("default")
+            )
+        })?;
+        if STOP.load(Ordering::SeqCst) {
+            break;
+        }
+    }
+    bar.bar.finish_and_clear();
+    println!(
+        "{} runs of {} levels completed now in {:.1} s",
+        bar.runs_done.load(Ordering::Relaxed),
+        cells.len(),
+        started.elapsed().as_secs_f64()
+    );
+    if STOP.load(Ordering::SeqCst) {
+        eprintln!("interrupted; rerun the same command to continue");
+        std::process::exit(130);
+    }
+    let mut rows = Vec::new();
+    for cell in &cells {
+        match cell_rows(cell) {
+            Some(r) => rows.extend(r),
+            None => {
+                println!(
+                    "runs of other shards are not stored yet; rerun without --shard when every shard is done"
+                );
+                return Ok(());
+            }
+        }
+    }
+    write_outputs(args, &spec, &rows)
+}
+
+fn write_outputs(args: &SensitivityArgs, spec: &SensitivitySpec, rows: &[LevelRow]) -> Result<()> {
+    let mut csv_bytes = Vec::new();
+    {
+        let mut w = csv::Writer::from_writer(&mut csv_bytes);
+        for r in rows {
+            w.serialize(r)?;
+        }
+        w.flush()?;
+    }
+    write_atomic(&args.out.join("sensitivity.csv"), &csv_bytes)?;
+
+    // Tornado: each non-default level's effect on the group-fitness change, per
+    // neighbourhood, sorted by the largest absolute effect.
+    let default: Vec<&LevelRow> = rows.iter().filter(|r| r.factor == "default").collect();
+    let mut levels: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    for r in rows.iter().filter(|r| r.factor != "default") {
+        let label = format!("{}: {}", r.factor, r.level);
+        let base = default
+            .iter()
+            .find(|d| d.neighbourhood == r.neighbourhood)
+            .expect("the default cell has every neighbourhood");
+        let effect = (
+            r.group_change_pct - base.group_change_pct,
+            r.group_change_pct_ci95,
+        );
+        match levels.iter_mut().find(|(l, _)| *l == label) {
+            Some((_, v)) => v.push(effect),
+            None => levels.push((label, vec![effect])),
+        }
+    }
+    levels.sort_by(|a, b| {
+        let m = |v: &[(f64, f64)]| v.iter().map(|e| e.0.abs()).fold(0.0, f64::max);
+        m(&b.1).total_cmp(&m(&a.1))
+    });
+    let categories: Vec<String> = levels.iter().map(|(l, _)| l.clone()).collect();
+    let series: Vec<BarSeries> = spec
+        .neighbourhoods
+        .iter()
+        .enumerate()
+        .map(|(i, n)| BarSeries {
+            name: n.to_string(),
+            values: levels.iter().map(|(_, v)| v[i]).collect(),
+        })
+        .collect();
+    let figures = args.out.join("figures");
+    std::fs::create_dir_all(&figures).with_context(|| format!("creating {}", figures.display()))?;
+    bar_chart(
+        &figures.join("tornado-group-change"),
+        &BarChart {
+            title: "Effect on the group-fitness change (level − default)",
+            y_label: "percentage points (± 95 % CI of the level)",
+            categories: &categories,
+            series: &series,
+        },
+    )?;
+
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# Sensitivity of the results to the open modelling choices\n\nGenerated by `swarm sensitivity`: \
+         scenario {}, {} runs per level and neighbourhood, {} robots, {} iterations × 2 × {} s, master seed {}; \
+         start = iteration 0, end = mean of the last 5 iterations, both evaluations of an iteration averaged; \
+         ± = 95 % confidence half-width.\n",
+        spec.scenario.name,
+        spec.runs,
+        spec.base.world.robots,
+        spec.base.iterations,
+        spec.base.evaluation_s,
+        spec.master_seed
+    );
+    let _ = writeln!(
+        md,
+        "| factor | level | neighbourhood | individual change | group change | final average group | best found group | rank |\n| --- | --- | --- | --- | --- | --- | --- | --- |"
+    );
+    for r in rows {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {:+.1} ± {:.1} % | {:+.1} ± {:.1} % | {:.1} ± {:.1} | {:.1} ± {:.1} | {} |",
+            r.factor,
+            r.level,
+            r.neighbourhood,
+            r.individual_change_pct,
+            r.individual_change_pct_ci95,
+            r.group_change_pct,
+            r.group_change_pct_ci95,
+            r.final_average_group,
+            r.final_average_group_ci95,
+            r.best_found_group,
+            r.best_found_group_ci95,
+            r.rank
+        );
+    }
+    write_atomic(&args.out.join("SENSITIVITY.md"), md.as_bytes())?;
+    println!(
+        "{} levels analysed: sensitivity.csv, SENSITIVITY.md and figures/tornado-group-change.png in {}",
+        rows.len() / spec.neighbourhoods.len().max(1),
+        args.out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,440 @@
+//! One factor at a time over the open modelling choices (issue #9): for every level of every
+//! factor, `runs` complete adaptations per neighbourhood, each level a reproduction grid of
+//! its own (`cells/<factor>=<level>/`, the default shared by all factors as
+//! `cells/default/`), so storage, resuming, `--shard K/N` and thread-count independence
+//! are the grid's. A level changes one thing in the base configuration; the runs' seeds come
+//! from the grid's master seed, the cell name and the run index, so level and default use
+//! the same seeds and differ only by the factor.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Result, bail};
+use epuck_interfaces::config::{
+    Avoidance, BetweenEvaluations, ExperimentConfig, NeighbourComparison, Scenario, StepOdometry,
+    TurnPrecision,
+};
+use pso_adapter::Neighbourhood;
+use serde::{Deserialize, Serialize};
+
+use crate::analysis::aggregate::FINAL_WINDOW;
+use crate::experiment::IterationRow;
+use crate::reproduction::grid::{BestFoundSpec, GridSpec};
+use crate::reproduction::runs::{RunRecord, load_all};
+
+/// Runs per cell by default (the issue's N).
+pub const DEFAULT_RUNS: usize = 30;
+/// Bound on runs per cell, checked before anything runs.
+pub const MAX_RUNS: usize = 10_000;
+
+/// One level of a factor: its name and the configuration change it makes.
+#[derive(Debug, Clone)]
+pub struct Level {
+    pub name: String,
+    pub apply: fn(&mut ExperimentConfig),
+}
+
+/// A factor: its levels, the first of which is the default (changes nothing).
+#[derive(Debug, Clone)]
+pub struct Factor {
+    pub name: &'static str,
+    /// Where it lives in the configuration.
+    pub key: &'static str,
+    pub levels: Vec<Level>,
+}
+
+fn level(name: &str, apply: fn(&mut ExperimentConfig)) -> Level {
+    Level {
+        name: name.to_string(),
+        apply,
+    }
+}
+
+fn nothing(_: &mut ExperimentConfig) {}
+
+fn controller(c: &mut ExperimentConfig) -> &mut epuck_interfaces::config::ControllerConfig {
+    if c.controller.is_none() {
+        c.controller = Some(c.controller_config());
+    }
+    c.controller.as_mut().expect("just set")
+}
+
+/// Every factor of the study, each with its default first. The levels are the documented
+/// alternatives of each choice (README "Model choices"); for the numeric ones, halving and
+/// doubling the default.
+pub fn all_factors() -> Vec<Factor> {
+    vec![
+        Factor {
+            name: "equal_intensity",
+            key: "controller.keep_bearing_on_equal",
+            levels: vec![
+                level("keeps bearing", nothing),
+                level("turns", |c| controller(c).keep_bearing_on_equal = false),
+            ],
+        },
+        Factor {
+            name: "neighbour_comparison",
+            key: "model.controller.neighbour_comparison",
+            levels: vec![
+                level("current", nothing),
+                level("previous", |c| {
+                    c.model.controller.neighbour_comparison = NeighbourComparison::Previous
+                }),
+            ],
+        },
+        Factor {
+            name: "avoidance",
+            key: "model.controller.avoidance",
+            levels: vec![
+                level("latched", nothing),
+                level("proportional", |c| {
+                    c.model.controller.avoidance = Avoidance::Proportional
+                }),
+            ],
+        },
+        Factor {
+            name: "step_odometry",
+            key: "model.controller.step_odometry",
+            levels: vec![
+                level("displacement", nothing),
+                level("signed wheel travel", |c| {
+                    c.model.controller.step_odometry = StepOdometry::SignedWheelTravel
+                }),
+            ],
+        },
+        Factor {
+            name: "avoidance_travel",
+            key: "model.controller.avoidance_travel_counts",
+            levels: vec![
+                level("counts", nothing),
+                level("does not count", |c| {
+                    c.model.controller.avoidance_travel_counts = false
+                }),
+            ],
+        },
+        Factor {
+            name: "turn",
+            key: "model.controller.turn",
+            levels: vec![
+                level("exact", nothing),
+                level("overshoot", |c| {
+                    c.model.controller.turn = TurnPrecision::Overshoot
+                }),
+            ],
+        },
+        Factor {
+            name: "between_evaluations",
+            key: "between_evaluations",
+            levels: vec![
+                level("keep", nothing),
+                level("respawn", |c| {
+                    c.between_evaluations = BetweenEvaluations::Respawn
+                }),
+            ],
+        },
+        Factor {
+            name: "forward_speed",
+            key: "controller.forward_speed_m_s",
+            levels: vec![
+                level("top speed", nothing),
+                level("half", |c| controller(c).forward_speed_m_s *= 0.5),
+            ],
+        },
+        Factor {
+            name: "found_radius",
+            key: "world.emission.found_radius_m",
+            levels: vec![
+                level("0.1 m", nothing),
+                level("half", |c| c.world.emission.found_radius_m *= 0.5),
+                level("double", |c| c.world.emission.found_radius_m *= 2.0),
+            ],
+        },
+        Factor {
+            name: "obstacle_threshold",
+            key: "controller.obstacle_threshold",
+            levels: vec![
+                level("150", nothing),
+                level("half", |c| controller(c).obstacle_threshold *= 0.5),
+                level("double", |c| controller(c).obstacle_threshold *= 2.0),
+            ],
+        },
+    ]
+}
+
+/// What a study is: the factors chosen, the cells' shape and the base configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensitivitySpec {
+    pub master_seed: u64,
+    pub runs: usize,
+    pub scenario: Scenario,
+    pub neighbourhoods: Vec<Neighbourhood>,
+    /// Factor names, in study order.
+    pub factors: Vec<String>,
+    pub base: ExperimentConfig,
+    pub best_found: BestFoundSpec,
+}
+
+/// One grid of the study: a level (or the default) and where it is stored.
+#[derive(Debug, Clone)]
+pub struct Cell {
+    pub factor: Option<&'static str>,
+    pub level: String,
+    pub dir: PathBuf,
+    pub grid: GridSpec,
+}
+
+impl SensitivitySpec {
+    pub fn validate(&self) -> Result<()> {
+        if !(1..=MAX_RUNS).contains(&self.runs) {
+            bail!(
+                "runs per cell must be between 1 and {MAX_RUNS}, got {}",
+                self.runs
+            );
+        }
+        let known: Vec<&str> = all_factors().iter().map(|f| f.name).collect();
+        for f in &self.factors {
+            if !known.contains(&f.as_str()) {
+                bail!("unknown factor {f:?}; the factors are {}", known.join(", "));
+            }
+        }
+        Ok(())
+    }
+
+    fn grid(&self, config: ExperimentConfig) -> GridSpec {
+        GridSpec {
+            master_seed: self.master_seed,
+            runs: self.runs,
+            scenarios: vec![self.scenario.clone()],
+            neighbourhoods: self.neighbourhoods.clone(),
+            base: config,
+            best_found: self.best_found,
+        }
+    }
+
+    /// The default cell first, then every non-default level of every chosen factor.
+    pub fn cells(&self, out: &Path) -> Vec<Cell> {
+        let mut cells = vec![Cell {
+            factor: None,
+            level: "default".into(),
+            dir: out.join("cells").join("default"),
+            grid: self.grid(self.base.clone()),
+        }];
+        for f in all_factors() {
+            if !self.factors.iter().any(|n| n == f.name) {
+                continue;
+            }
+            for l in f.levels.iter().skip(1) {
+                let mut config = self.base.clone();
+                (l.apply)(&mut config);
+                let slug: String = l
+                    .name
+                    .chars()
+                    .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+                    .collect();
+                cells.push(Cell {
+                    factor: Some(f.name),
+                    level: l.name.clone(),
+                    dir: out.join("cells").join(format!("{}={slug}", f.name)),
+                    grid: self.grid(config),
+                });
+            }
+        }
+        cells
+    }
+}
+
+/// A mean with its 95 % confidence half-width (normal approximation, 1.96 standard errors).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Estimate {
+    pub mean: f64,
+    pub ci95: f64,
+}
+
+fn estimate(values: &[f64]) -> Estimate {
+    let (mean, sem) = crate::experiment::stats::mean_and_sem(values);
+    Estimate {
+        mean,
+        ci95: 1.96 * sem,
+    }
+}
+
+fn both_group(r: &IterationRow) -> f64 {
+    0.5 * (r.pbest_targets_found + r.new_targets_found) as f64
+}
+
+fn both_individual(r: &IterationRow) -> f64 {
+    0.5 * (r.pbest_fitness_mean + r.new_fitness_mean)
+}
+
+/// One row of `sensitivity.csv`: a level and neighbourhood over its runs. Start = iteration
+/// 0, end = mean of the last [`FINAL_WINDOW`] iterations, both evaluations of an iteration
+/// averaged (the report's default). Changes in % are of the mean curves; their confidence
+/// half-widths come from the per-run differences, divided by the mean start.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LevelRow {
+    pub factor: String,
+    pub level: String,
+    pub neighbourhood: String,
+    pub runs: usize,
+    pub individual_start: f64,
+    pub individual_end: f64,
+    pub individual_change_pct: f64,
+    pub individual_change_pct_ci95: f64,
+    pub group_start: f64,
+    pub group_end: f64,
+    pub group_change_pct: f64,
+    pub group_change_pct_ci95: f64,
+    pub final_average_group: f64,
+    pub final_average_group_ci95: f64,
+    pub best_found_group: f64,
+    pub best_found_group_ci95: f64,
+    /// Rank of this neighbourhood by final average group fitness within the level (1 best).
+    pub rank: usize,
+}
+
+fn change(records: &[&RunRecord], f: fn(&IterationRow) -> f64) -> (f64, f64, Estimate) {
+    let per_run: Vec<(f64, f64)> = records
+        .iter()
+        .map(|r| {
+            let n = r.iterations.len();
+            let window = &r.iterations[n.saturating_sub(FINAL_WINDOW)..];
+            let end = window.iter().map(f).sum::<f64>() / window.len().max(1) as f64;
+            (f(&r.iterations[0]), end)
+        })
+        .collect();
+    let start = estimate(&per_run.iter().map(|p| p.0).collect::<Vec<_>>()).mean;
+    let end = estimate(&per_run.iter().map(|p| p.1).collect::<Vec<_>>()).mean;
+    let diff = estimate(&per_run.iter().map(|p| p.1 - p.0).collect::<Vec<_>>());
+    (
+        start,
+        end,
+        Estimate {
+            mean: 100.0 * (end - start) / start,
+            ci95: 100.0 * diff.ci95 / start.abs(),
+        },
+    )
+}
+
+/// The rows of one cell, or `None` if some of its runs are not stored yet.
+pub fn cell_rows(cell: &Cell) -> Option<Vec<LevelRow>> {
+    let loaded = load_all(&cell.dir, &cell.grid);
+    if !loaded.missing.is_empty() {
+        return None;
+    }
+    let mut rows: Vec<LevelRow> = cell
+        .grid
+        .neighbourhoods
+        .iter()
+        .enumerate()
+        .map(|(n, nb)| {
+            let records: Vec<&RunRecord> = loaded
+                .records
+                .iter()
+                .filter(|(j, _)| j.neighbourhood == n)
+                .map(|(_, r)| r)
+                .collect();
+            let (is, ie, ic) = change(&records, both_individual);
+            let (gs, ge, gc) = change(&records, both_group);
+            let finals: Vec<f64> = records
+                .iter()
+                .map(|r| {
+                    let w = &r.iterations[r.iterations.len().saturating_sub(FINAL_WINDOW)..];
+                    w.iter().map(both_group).sum::<f64>() / w.len().max(1) as f64
+                })
+                .collect();
+            let best: Vec<f64> = records
+                .iter()
+                .map(|r| r.best_found.group_fitness_mean())
+                .collect();
+            let (fa, bf) = (estimate(&finals), estimate(&best));
+            LevelRow {
+                factor: cell.factor.unwrap_or("default").to_string(),
+                level: cell.level.clone(),
+                neighbourhood: nb.to_string(),
+                runs: records.len(),
+                individual_start: is,
+                individual_end: ie,
+                individual_change_pct: ic.mean,
+                individual_change_pct_ci95: ic.ci95,
+                group_start: gs,
+                group_end: ge,
+                group_change_pct: gc.mean,
+                group_change_pct_ci95: gc.ci95,
+                final_average_group: fa.mean,
+                final_average_group_ci95: fa.ci95,
+                best_found_group: bf.mean,
+                best_found_group_ci95: bf.ci95,
+                rank: 0,
+            }
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..rows.len()).collect();
+    order.sort_by(|&a, &b| {
+        rows[b]
+            .final_average_group
+            .total_cmp(&rows[a].final_average_group)
+    });
+    for (rank, i) in order.into_iter().enumerate() {
+        rows[i].rank = rank + 1;
+    }
+    Some(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_level_changes_its_key_and_only_the_default_nothing() {
+        let base = ExperimentConfig::default();
+        for f in all_factors() {
+            let mut first = base.clone();
+            (f.levels[0].apply)(&mut first);
+            assert_eq!(first, base, "{}: the first level is the default", f.name);
+            for l in &f.levels[1..] {
+                let mut c = base.clone();
+                (l.apply)(&mut c);
+                assert_ne!(c, base, "{} = {} changes nothing", f.name, l.name);
+                c.validate().unwrap();
+            }
+        }
+    }
+
+    #[test]
+    fn cells_share_the_default_and_have_distinct_dirs() {
+        let spec = SensitivitySpec {
+            master_seed: 3,
+            runs: 2,
+            scenario: Scenario::paper_static(),
+            neighbourhoods: vec![Neighbourhood::IBEST],
+            factors: vec!["turn".into(), "found_radius".into()],
+            base: ExperimentConfig::default(),
+            best_found: BestFoundSpec::default(),
+        };
+        spec.validate().unwrap();
+        let cells = spec.cells(Path::new("/x"));
+        let names: Vec<String> = cells
+            .iter()
+            .map(|c| c.dir.file_name().unwrap().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "default",
+                "turn=overshoot",
+                "found_radius=half",
+                "found_radius=double"
+            ]
+        );
+        // Same seeds in every cell: the grids differ only by their base configuration.
+        let job = cells[0].grid.jobs()[1];
+        for c in &cells {
+            assert_eq!(c.grid.seed(job), cells[0].grid.seed(job));
+        }
+        let bad = SensitivitySpec {
+            factors: vec!["colour".into()],
+            ..spec
+        };
+        assert!(bad.validate().unwrap_err().to_string().contains("colour"));
+    }
+}
