@@ -2,7 +2,9 @@
 
 use crate::{ConfigError, ControllerConfig};
 use crate::{ParamError, SearchParams};
-use epuck_interfaces::config::{Avoidance, NeighbourComparison, StepOdometry, TurnPrecision};
+use epuck_interfaces::config::{
+    Avoidance, NeighbourComparison, StepOdometry, Strategy, TurnPrecision,
+};
 use epuck_interfaces::robot::{
     Observation, PROXIMITY_SENSORS, Pose2, ProximityReadings, VelocityCommand, wrap_angle,
 };
@@ -320,6 +322,17 @@ impl ChemotaxisController {
     /// Step end (§3): compare with the previous measurement, keep or choose a bearing.
     fn end_step<R: Rng + ?Sized>(&mut self, obs: &Observation, rng: &mut R) -> VelocityCommand {
         self.stats.steps_completed += 1;
+        if self.config.choices.strategy == Strategy::RandomWalk {
+            // Uniform on [−π, π) around the reverse heading: any direction, one draw.
+            let u: f64 = rng.random();
+            let offset_rad = -PI + u * 2.0 * PI;
+            self.stats.random_bearings += 1;
+            self.bearing_rad = wrap_angle(obs.pose.heading_rad + PI + offset_rad);
+            self.last_decision = Some(Decision::Random { offset_rad });
+            self.phase = Phase::Turning;
+            self.turn_sign = None;
+            return self.turn(obs);
+        }
         let (rising, previous) = match &mut self.memory {
             Some(m) => {
                 let previous = m.previous_intensity;

@@ -920,3 +920,27 @@ fn turn_exact_lands_on_the_bearing_overshoot_passes_it() {
     let past = heading - bearing;
     assert!(past > tolerance && past < turn_rate * DT, "{past}");
 }
+
+#[test]
+fn random_walk_ignores_intensity_and_neighbours() {
+    let mut rng = CountingRng::new(26);
+    let mut walk = controller_with(params(0.5, 3.0, 0.0, 0.0), |c| {
+        c.strategy = epuck_interfaces::config::Strategy::RandomWalk
+    });
+    // Rising intensity and a brighter neighbour: chemotaxis keeps the bearing, the walk
+    // draws a bearing anyway, from the full circle although the arc limits are 0.
+    let brighter = [reading(0.5, 1.0, 500.0)];
+    let mut offsets = vec![];
+    for _ in 0..200 {
+        decide(&mut walk, 0.0, 10.0, 20.0, &brighter, &mut rng);
+        match walk.last_decision() {
+            Some(Decision::Random { offset_rad }) => offsets.push(offset_rad),
+            other => panic!("{other:?}"),
+        }
+    }
+    assert!(offsets.iter().all(|o| (-PI..PI).contains(o)));
+    assert!(offsets.iter().any(|&o| o < -2.0) && offsets.iter().any(|&o| o > 2.0));
+    let mut chemotaxis = controller(params(0.5, 3.0, 0.0, 0.0));
+    decide(&mut chemotaxis, 0.0, 10.0, 20.0, &brighter, &mut rng);
+    assert_eq!(chemotaxis.last_decision(), Some(Decision::KeepBearing));
+}

@@ -30,7 +30,8 @@ use serde::{Deserialize, Serialize};
 
 pub use controller::ControllerConfig;
 pub use model::{
-    Avoidance, ControllerChoices, ModelChoices, NeighbourComparison, StepOdometry, TurnPrecision,
+    Avoidance, ControllerChoices, ModelChoices, NeighbourComparison, StepOdometry, Strategy,
+    TurnPrecision,
 };
 pub use neighbourhood::Neighbourhood;
 pub use pso::PsoParams;

@@ -33,6 +33,8 @@ pub struct ControllerChoices {
     pub avoidance_travel_counts: bool,
     /// How precisely a turn to a new bearing ends.
     pub turn: TurnPrecision,
+    /// The search itself: the §3 chemotaxis, or a random-walk baseline.
+    pub strategy: Strategy,
 }
 
 impl Default for ControllerChoices {
@@ -44,8 +46,24 @@ impl Default for ControllerChoices {
             // Default: a step is a distance covered, however it was covered.
             avoidance_travel_counts: true,
             turn: TurnPrecision::default(),
+            strategy: Strategy::default(),
         }
     }
+}
+
+/// What a robot does at a step end.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Strategy {
+    /// §3: keep the bearing while the intensity rises, else head for a brighter neighbour
+    /// within `RL_RANGE` or a random bearing in the arc behind (default).
+    #[default]
+    Chemotaxis,
+    /// A baseline, not the paper's controller: after every step a uniformly random bearing
+    /// over the full circle, whatever the intensity and the neighbours (`STEP_SIZE` still
+    /// sets the step; `RL_RANGE` and the arc limits are ignored). Obstacle avoidance as
+    /// configured.
+    RandomWalk,
 }
 
 /// §3: a robot heads for a neighbour "with higher perceived intensity than its own". Its
@@ -118,7 +136,7 @@ mod tests {
         let m: ModelChoices = toml::from_str(
             "[controller]\nneighbour_comparison = \"previous\"\navoidance = \"proportional\"\n\
              step_odometry = \"signed_wheel_travel\"\navoidance_travel_counts = false\n\
-             turn = \"overshoot\"\n",
+             turn = \"overshoot\"\nstrategy = \"random_walk\"\n",
         )
         .unwrap();
         assert_eq!(
@@ -129,6 +147,7 @@ mod tests {
                 step_odometry: StepOdometry::SignedWheelTravel,
                 avoidance_travel_counts: false,
                 turn: TurnPrecision::Overshoot,
+                strategy: Strategy::RandomWalk,
             }
         );
         let e = toml::from_str::<ModelChoices>("[controller]\nturning = \"exact\"\n").unwrap_err();
