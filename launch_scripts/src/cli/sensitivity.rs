@@ -31,6 +31,10 @@ pub struct SensitivityArgs {
     /// Factors to vary (comma-separated) [default: all]; `--list-factors` shows them.
     #[arg(long, value_delimiter = ',')]
     pub factors: Option<Vec<String>>,
+    /// Also combine these factors' non-default levels pairwise (e.g. the two or three that
+    /// matter most).
+    #[arg(long, value_delimiter = ',')]
+    pub combine: Vec<String>,
     /// Print every factor with its levels and key, then exit.
     #[arg(long)]
     pub list_factors: bool,
@@ -102,6 +106,7 @@ pub fn sensitivity(args: &SensitivityArgs) -> Result<()> {
             .factors
             .clone()
             .unwrap_or_else(|| all_factors().iter().map(|f| f.name.to_string()).collect()),
+        combine: args.combine.clone(),
         base,
         best_found: BestFoundSpec::default(),
     };
@@ -146,13 +151,8 @@ pub fn sensitivity(args: &SensitivityArgs) -> Result<()> {
     );
     let started = Instant::now();
     for cell in &cells {
-        run_grid(&cell.dir, &cell.grid, shard, args.threads, &STOP, &bar).with_context(|| {
-            format!(
-                "level {} of {}",
-                cell.level,
-                cell.factor.unwrap_or("default")
-            )
-        })?;
+        run_grid(&cell.dir, &cell.grid, shard, args.threads, &STOP, &bar)
+            .with_context(|| format!("level {} of {}", cell.level, cell.factor))?;
         if STOP.load(Ordering::SeqCst) {
             break;
         }

@@ -170,14 +170,26 @@ pub struct SensitivitySpec {
     pub neighbourhoods: Vec<Neighbourhood>,
     /// Factor names, in study order.
     pub factors: Vec<String>,
+    /// Factors whose non-default levels are also combined pairwise (each pair of factors,
+    /// each pair of their levels), after the one-at-a-time cells.
+    #[serde(default)]
+    pub combine: Vec<String>,
     pub base: ExperimentConfig,
     pub best_found: BestFoundSpec,
+}
+
+/// A level name as a directory name.
+fn slug(name: &str) -> String {
+    name.chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect()
 }
 
 /// One grid of the study: a level (or the default) and where it is stored.
 #[derive(Debug, Clone)]
 pub struct Cell {
-    pub factor: Option<&'static str>,
+    /// The factor's name, `a × b` for a combination, `default` for the default cell.
+    pub factor: String,
     pub level: String,
     pub dir: PathBuf,
     pub grid: GridSpec,
@@ -192,7 +204,7 @@ impl SensitivitySpec {
             );
         }
         let known: Vec<&str> = all_factors().iter().map(|f| f.name).collect();
-        for f in &self.factors {
+        for f in self.factors.iter().chain(&self.combine) {
             if !known.contains(&f.as_str()) {
                 bail!("unknown factor {f:?}; the factors are {}", known.join(", "));
             }
@@ -211,10 +223,11 @@ impl SensitivitySpec {
         }
     }
 
-    /// The default cell first, then every non-default level of every chosen factor.
+    /// The default cell first, then every non-default level of every chosen factor, then
+    /// the pairwise combinations of the `combine` factors.
     pub fn cells(&self, out: &Path) -> Vec<Cell> {
         let mut cells = vec![Cell {
-            factor: None,
+            factor: "default".into(),
             level: "default".into(),
             dir: out.join("cells").join("default"),
             grid: self.grid(self.base.clone()),
@@ -226,17 +239,42 @@ impl SensitivitySpec {
             for l in f.levels.iter().skip(1) {
                 let mut config = self.base.clone();
                 (l.apply)(&mut config);
-                let slug: String = l
-                    .name
-                    .chars()
-                    .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-                    .collect();
                 cells.push(Cell {
-                    factor: Some(f.name),
+                    factor: f.name.to_string(),
                     level: l.name.clone(),
-                    dir: out.join("cells").join(format!("{}={slug}", f.name)),
+                    dir: out
+                        .join("cells")
+                        .join(format!("{}={}", f.name, slug(&l.name))),
                     grid: self.grid(config),
                 });
+            }
+        }
+        let factors = all_factors();
+        let combined: Vec<&Factor> = factors
+            .iter()
+            .filter(|f| self.combine.iter().any(|n| n == f.name))
+            .collect();
+        for (i, a) in combined.iter().enumerate() {
+            for b in &combined[i + 1..] {
+                for la in a.levels.iter().skip(1) {
+                    for lb in b.levels.iter().skip(1) {
+                        let mut config = self.base.clone();
+                        (la.apply)(&mut config);
+                        (lb.apply)(&mut config);
+                        cells.push(Cell {
+                            factor: format!("{} × {}", a.name, b.name),
+                            level: format!("{} + {}", la.name, lb.name),
+                            dir: out.join("cells").join(format!(
+                                "{}={}+{}={}",
+                                a.name,
+                                slug(&la.name),
+                                b.name,
+                                slug(&lb.name)
+                            )),
+                            grid: self.grid(config),
+                        });
+                    }
+                }
             }
         }
         cells
@@ -348,7 +386,7 @@ pub fn cell_rows(cell: &Cell) -> Option<Vec<LevelRow>> {
                 .collect();
             let (fa, bf) = (estimate(&finals), estimate(&best));
             LevelRow {
-                factor: cell.factor.unwrap_or("default").to_string(),
+                factor: cell.factor.clone(),
                 level: cell.level.clone(),
                 neighbourhood: nb.to_string(),
                 runs: records.len(),
@@ -408,6 +446,7 @@ mod tests {
             scenario: Scenario::paper_static(),
             neighbourhoods: vec![Neighbourhood::IBEST],
             factors: vec!["turn".into(), "found_radius".into()],
+            combine: vec!["turn".into(), "found_radius".into()],
             base: ExperimentConfig::default(),
             best_found: BestFoundSpec::default(),
         };
@@ -423,9 +462,15 @@ mod tests {
                 "default",
                 "turn=overshoot",
                 "found_radius=half",
-                "found_radius=double"
+                "found_radius=double",
+                "turn=overshoot+found_radius=half",
+                "turn=overshoot+found_radius=double"
             ]
         );
+        let mut expect = ExperimentConfig::default();
+        expect.model.controller.turn = TurnPrecision::Overshoot;
+        expect.world.emission.found_radius_m *= 2.0;
+        assert_eq!(cells[5].grid.base, expect);
         // Same seeds in every cell: the grids differ only by their base configuration.
         let job = cells[0].grid.jobs()[1];
         for c in &cells {
