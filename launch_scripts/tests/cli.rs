@@ -467,7 +467,7 @@ fn sensitivity_tiny_end_to_end_threads_shards_and_resume() {
     };
     let one = dir.path().join("one");
     let stdout = run(&one, &["--threads", "1"]);
-    assert!(stdout.contains("4 levels analysed"), "{stdout}");
+    assert!(stdout.contains("4 levels: sensitivity.csv"), "{stdout}");
     let reference = outputs(&one);
     // default + turn=overshoot + found_radius half and double, two neighbourhoods each.
     assert_eq!(reference.0.lines().count(), 1 + 4 * 2, "{}", reference.0);
@@ -494,6 +494,16 @@ fn sensitivity_tiny_end_to_end_threads_shards_and_resume() {
     let resumed = run(&one, &[]);
     assert!(resumed.starts_with("2 runs of 4 levels"), "{resumed}");
     assert_eq!(outputs(&one), reference, "resumed");
+    // Redrawn from the table alone: the same figure key.
+    let replot = swarm(&["sensitivity", "--replot", "--out", one.to_str().unwrap()]);
+    assert!(
+        replot.status.success(),
+        "{}",
+        String::from_utf8_lossy(&replot.stderr)
+    );
+    let md = std::fs::read_to_string(one.join("SENSITIVITY.md")).unwrap();
+    let key = |m: &str| m[m.find("Key of").unwrap()..].to_string();
+    assert_eq!(key(&md), key(&reference.1));
     // Unknown factors are refused by name.
     let o = swarm(&[
         "sensitivity",

@@ -308,7 +308,7 @@ fn both_individual(r: &IterationRow) -> f64 {
 /// 0, end = mean of the last [`FINAL_WINDOW`] iterations, both evaluations of an iteration
 /// averaged (the report's default). Changes in % are of the mean curves; their confidence
 /// half-widths come from the per-run differences, divided by the mean start.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LevelRow {
     pub factor: String,
     pub level: String,
