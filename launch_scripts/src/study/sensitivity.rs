@@ -53,7 +53,12 @@ fn nothing(_: &mut ExperimentConfig) {}
 
 fn controller(c: &mut ExperimentConfig) -> &mut epuck_interfaces::config::ControllerConfig {
     if c.controller.is_none() {
-        c.controller = Some(c.controller_config());
+        let mut explicit = c.controller_config();
+        // An explicit `[controller]` section does not carry the choices (they are
+        // `[model.controller]`'s, set by `controller_config`); keeping them here would make
+        // the stored grid differ from this one after a round trip through its file.
+        explicit.choices = Default::default();
+        c.controller = Some(explicit);
     }
     c.controller.as_mut().expect("just set")
 }
@@ -467,6 +472,18 @@ mod tests {
                 "turn=overshoot+found_radius=double"
             ]
         );
+        // Every cell's grid survives the round trip through its `grid.json` (a resumed
+        // study must recognise its own cells).
+        let all = SensitivitySpec {
+            factors: all_factors().iter().map(|f| f.name.to_string()).collect(),
+            combine: all_factors().iter().map(|f| f.name.to_string()).collect(),
+            ..spec.clone()
+        };
+        for c in all.cells(Path::new("/x")) {
+            let back: GridSpec =
+                serde_json::from_str(&serde_json::to_string(&c.grid).unwrap()).unwrap();
+            assert_eq!(back, c.grid, "{}", c.dir.display());
+        }
         let mut expect = ExperimentConfig::default();
         expect.model.controller.turn = TurnPrecision::Overshoot;
         expect.world.emission.found_radius_m *= 2.0;
