@@ -309,8 +309,9 @@ fn both_individual(r: &IterationRow) -> f64 {
     0.5 * (r.pbest_fitness_mean + r.new_fitness_mean)
 }
 
-/// One row of `sensitivity.csv`: a level and neighbourhood over its runs. Start = iteration
-/// 0, end = mean of the last [`FINAL_WINDOW`] iterations, both evaluations of an iteration
+/// One row of `sensitivity.csv`: a level and neighbourhood over its runs. Start = the first
+/// iteration of the scenario's last phase (iteration 0 for the static scenario), end = mean
+/// of the last [`FINAL_WINDOW`] iterations, both evaluations of an iteration
 /// averaged (the report's default). Changes in % are of the mean curves; their confidence
 /// half-widths come from the per-run differences, divided by the mean start.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -335,14 +336,18 @@ pub struct LevelRow {
     pub rank: usize,
 }
 
-fn change(records: &[&RunRecord], f: fn(&IterationRow) -> f64) -> (f64, f64, Estimate) {
+fn change(
+    records: &[&RunRecord],
+    start_iteration: usize,
+    f: fn(&IterationRow) -> f64,
+) -> (f64, f64, Estimate) {
     let per_run: Vec<(f64, f64)> = records
         .iter()
         .map(|r| {
             let n = r.iterations.len();
             let window = &r.iterations[n.saturating_sub(FINAL_WINDOW)..];
             let end = window.iter().map(f).sum::<f64>() / window.len().max(1) as f64;
-            (f(&r.iterations[0]), end)
+            (f(&r.iterations[start_iteration.min(n - 1)]), end)
         })
         .collect();
     let start = estimate(&per_run.iter().map(|p| p.0).collect::<Vec<_>>()).mean;
@@ -364,6 +369,12 @@ pub fn cell_rows(cell: &Cell) -> Option<Vec<LevelRow>> {
     if !loaded.missing.is_empty() {
         return None;
     }
+    // Adaptation within the last scenario phase: a change measured across a phase switch
+    // would be the new targets', not the swarm's (iteration 0 for the static scenario).
+    let start = cell.grid.scenarios[0]
+        .phases
+        .last()
+        .map_or(0, |p| p.from_iteration);
     let mut rows: Vec<LevelRow> = cell
         .grid
         .neighbourhoods
@@ -376,8 +387,8 @@ pub fn cell_rows(cell: &Cell) -> Option<Vec<LevelRow>> {
                 .filter(|(j, _)| j.neighbourhood == n)
                 .map(|(_, r)| r)
                 .collect();
-            let (is, ie, ic) = change(&records, both_individual);
-            let (gs, ge, gc) = change(&records, both_group);
+            let (is, ie, ic) = change(&records, start, both_individual);
+            let (gs, ge, gc) = change(&records, start, both_group);
             let finals: Vec<f64> = records
                 .iter()
                 .map(|r| {
