@@ -438,6 +438,51 @@ pub fn cell_rows(cell: &Cell) -> Option<Vec<LevelRow>> {
 mod tests {
     use super::*;
 
+    /// A run whose group fitness is `group[i]` (both evaluations) at iteration `i`.
+    fn run(group: &[u64]) -> RunRecord {
+        let iterations: Vec<IterationRow> = group
+            .iter()
+            .enumerate()
+            .map(|(i, &g)| {
+                serde_json::from_value::<IterationRow>(serde_json::json!({
+                    "iteration": i, "phase": 0, "targets": 3, "power": 10.0, "sim_time_s": 0.0,
+                    "pbest_fitness_mean": 0.1, "pbest_fitness_sem": 0.0, "pbest_targets_found": g,
+                    "new_fitness_mean": 0.1, "new_fitness_sem": 0.0, "new_targets_found": g,
+                    "best_pbest_fitness": 0.1, "best_particle": 0, "step_size_m_mean": 0.5,
+                    "rl_range_m_mean": 1.0, "cw_limit_rad_mean": 1.0, "ccw_limit_rad_mean": 1.0,
+                    "rejected_samples": 0
+                }))
+                .unwrap()
+            })
+            .collect();
+        serde_json::from_value(serde_json::json!({
+            "scenario": "static", "neighbourhood": "ibest", "run": 0, "seed": 1,
+            "config_digest": 0, "iterations": iterations, "wall_time_s": 0.0,
+            "best_found": {"particle": 0,
+                "params": serde_json::to_value(epuck_search::SearchParams::default()).unwrap(),
+                "reevaluation_means": [0.1], "group_fitness": [1], "individual_fitness": 0.1}
+        }))
+        .unwrap()
+    }
+
+    #[test]
+    fn changes_run_from_the_start_iteration_to_the_last_five() {
+        // 10 iterations: 10 at the start, 40 at iteration 5, 20 over the last five.
+        let a = run(&[10, 10, 10, 10, 10, 40, 20, 20, 20, 20]);
+        let b = run(&[10, 10, 10, 10, 10, 40, 20, 20, 20, 20]);
+        let records = [&a, &b];
+        let (start, end, pct) = change(&records, 0, both_group);
+        assert_eq!((start, end), (10.0, 24.0));
+        assert!(
+            (pct.mean - 140.0).abs() < 1e-9 && pct.ci95 == 0.0,
+            "{pct:?}"
+        );
+        // From a later phase start (iteration 5): 40 → 24, a loss.
+        let (start, _, pct) = change(&records, 5, both_group);
+        assert_eq!(start, 40.0);
+        assert!((pct.mean + 40.0).abs() < 1e-9, "{pct:?}");
+    }
+
     #[test]
     fn every_level_changes_its_key_and_only_the_default_nothing() {
         let base = ExperimentConfig::default();
