@@ -163,14 +163,21 @@ pub(crate) fn non_negative(key: &str, v: f64) -> Result<(), ConfigError> {
 }
 
 impl ExperimentConfig {
-    /// The controller settings this run uses (explicit, or derived from the world), with
-    /// the controller's choices from `[model.controller]`.
-    pub fn controller_config(&self) -> ControllerConfig {
-        let mut c = self.controller.clone().unwrap_or_else(|| {
+    /// The `[controller]` values this run uses: the explicit section, or derived from the
+    /// world. Without the choices (`[model.controller]`'s, not part of the section): what
+    /// to store as an explicit `[controller]` so that it survives a round trip.
+    pub fn controller_section(&self) -> ControllerConfig {
+        self.controller.clone().unwrap_or_else(|| {
             let mut c = ControllerConfig::from_geometry(&self.world.geometry);
             c.control_step_s = self.world.control_step_s;
             c
-        });
+        })
+    }
+
+    /// The controller settings this run uses ([`Self::controller_section`]) with the
+    /// controller's choices from `[model.controller]`.
+    pub fn controller_config(&self) -> ControllerConfig {
+        let mut c = self.controller_section();
         c.choices = self.model.controller;
         c
     }

@@ -7,7 +7,6 @@ use serde::{Deserialize, Serialize};
 
 use super::statistics::{Anova, TTest, one_way_anova, welch_t_test};
 use crate::experiment::IterationRow;
-use crate::experiment::stats::mean_and_sem;
 use crate::reproduction::grid::{GridSpec, Job};
 use crate::reproduction::runs::RunRecord;
 
@@ -55,19 +54,7 @@ impl Evaluations {
     }
 }
 
-/// Mean and standard error over runs.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct MeanSem {
-    pub mean: f64,
-    pub sem: f64,
-}
-
-impl MeanSem {
-    pub fn of(values: &[f64]) -> Self {
-        let (mean, sem) = mean_and_sem(values);
-        Self { mean, sem }
-    }
-}
+pub use crate::experiment::stats::MeanSem;
 
 /// One row of `curves.csv`: one cell, one iteration, over all runs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -175,9 +175,8 @@ pub fn evaluate(args: &EvaluateArgs) -> Result<()> {
         (_, _, Some(path)) => read_params_file(path, robots)?,
         _ => bail!("give --params, --normalised or --params-file"),
     };
-    for p in &params {
-        p.validate().context("search parameters")?;
-    }
+    // Validated, and expanded to one set per robot, before anything is written.
+    let all = crate::experiment::fixed::per_robot(&params, robots)?;
     let out = args.out.clone().unwrap_or_else(|| {
         Path::new("runs").join(format!(
             "evaluate-{}-seed{}",
@@ -199,7 +198,6 @@ pub fn evaluate(args: &EvaluateArgs) -> Result<()> {
     let mut params_csv = Vec::new();
     {
         let mut w = csv::Writer::from_writer(&mut params_csv);
-        let all = crate::experiment::fixed::per_robot(&params, robots)?;
         for p in &all {
             w.serialize(ParamRow::from(p))?;
         }

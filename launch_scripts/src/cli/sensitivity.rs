@@ -14,7 +14,7 @@ use pso_adapter::Neighbourhood;
 
 use crate::analysis::figures::{BarChart, BarSeries, bar_chart};
 use crate::experiment::record::write_atomic;
-use crate::reproduction::grid::{BestFoundSpec, Shard};
+use crate::reproduction::grid::{BestFoundSpec, DEFAULT_MASTER_SEED, Shard};
 use crate::reproduction::runs::{Progress, load_all, prepare_dir, run_grid};
 use crate::study::sensitivity::{DEFAULT_RUNS, LevelRow, SensitivitySpec, all_factors, cell_rows};
 
@@ -42,7 +42,7 @@ pub struct SensitivityArgs {
     #[arg(long)]
     pub list_factors: bool,
     /// Master seed of the runs' seeds (the same in every level).
-    #[arg(long, default_value_t = 2007)]
+    #[arg(long, default_value_t = DEFAULT_MASTER_SEED)]
     pub master_seed: u64,
     /// Output directory (resumable: rerun the same command to continue).
     #[arg(long, default_value = "runs/sensitivity", value_name = "DIR")]

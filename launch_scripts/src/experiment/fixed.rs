@@ -7,7 +7,7 @@ use epuck_search::SearchParams;
 use serde::{Deserialize, Serialize};
 
 use super::adaptation::{Adaptation, AdaptationError, Evaluation};
-use super::stats::mean_and_sem;
+pub use super::stats::MeanSem;
 use epuck_interfaces::config::ExperimentConfig;
 
 /// The most evaluations one call may ask for (each keeps one fitness value per robot).
@@ -18,21 +18,6 @@ pub const MAX_EVALUATIONS: usize = 100_000;
 pub struct FixedEvaluations {
     /// Every evaluation, in the order run.
     pub evaluations: Vec<Evaluation>,
-}
-
-/// A mean and its standard error.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct MeanSem {
-    pub mean: f64,
-    /// Standard error of the mean over the evaluations (0 for a single evaluation).
-    pub sem: f64,
-}
-
-impl MeanSem {
-    fn of(values: &[f64]) -> Self {
-        let (mean, sem) = mean_and_sem(values);
-        Self { mean, sem }
-    }
 }
 
 impl FixedEvaluations {

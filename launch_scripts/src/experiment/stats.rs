@@ -16,6 +16,21 @@ pub fn mean_and_sem(values: &[f64]) -> (f64, f64) {
     (mean, (var / n as f64).sqrt())
 }
 
+/// A mean and its standard error (over runs, evaluations or robots).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MeanSem {
+    pub mean: f64,
+    pub sem: f64,
+}
+
+impl MeanSem {
+    /// [`mean_and_sem`] of `values`.
+    pub fn of(values: &[f64]) -> Self {
+        let (mean, sem) = mean_and_sem(values);
+        Self { mean, sem }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -35,6 +35,9 @@ impl Default for BestFoundSpec {
     }
 }
 
+/// The grid's master seed when none is given (ours, not the paper's).
+pub const DEFAULT_MASTER_SEED: u64 = 2007;
+
 /// Everything that defines a grid; stored as `grid.json` in the output directory, and a
 /// resumed or sharded run must present the same one.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -54,7 +57,7 @@ pub struct GridSpec {
 impl Default for GridSpec {
     fn default() -> Self {
         Self {
-            master_seed: 2007,
+            master_seed: DEFAULT_MASTER_SEED,
             runs: paper::RUNS,
             scenarios: vec![Scenario::paper_static(), Scenario::paper_non_static()],
             neighbourhoods: vec![

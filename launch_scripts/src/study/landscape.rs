@@ -114,16 +114,11 @@ pub struct PointResult {
 
 impl PointResult {
     pub fn individual_stats(&self) -> MeanSem {
-        mean_sem(&self.individual)
+        MeanSem::of(&self.individual)
     }
     pub fn group_stats(&self) -> MeanSem {
-        mean_sem(&self.group.iter().map(|&g| g as f64).collect::<Vec<_>>())
+        MeanSem::of(&self.group.iter().map(|&g| g as f64).collect::<Vec<_>>())
     }
-}
-
-fn mean_sem(v: &[f64]) -> MeanSem {
-    let (mean, sem) = crate::experiment::stats::mean_and_sem(v);
-    MeanSem { mean, sem }
 }
 
 #[derive(Debug, Serialize, Deserialize)]

@@ -16,7 +16,7 @@ use epuck_interfaces::config::{
 use pso_adapter::Neighbourhood;
 use serde::{Deserialize, Serialize};
 
-use crate::analysis::aggregate::FINAL_WINDOW;
+use crate::analysis::aggregate::{Evaluations, FINAL_WINDOW};
 use crate::experiment::IterationRow;
 use crate::reproduction::grid::{BestFoundSpec, GridSpec};
 use crate::reproduction::runs::{RunRecord, load_all};
@@ -53,12 +53,7 @@ fn nothing(_: &mut ExperimentConfig) {}
 
 fn controller(c: &mut ExperimentConfig) -> &mut epuck_interfaces::config::ControllerConfig {
     if c.controller.is_none() {
-        let mut explicit = c.controller_config();
-        // An explicit `[controller]` section does not carry the choices (they are
-        // `[model.controller]`'s, set by `controller_config`); keeping them here would make
-        // the stored grid differ from this one after a round trip through its file.
-        explicit.choices = Default::default();
-        c.controller = Some(explicit);
+        c.controller = Some(c.controller_section());
     }
     c.controller.as_mut().expect("just set")
 }
@@ -148,7 +143,7 @@ pub fn all_factors() -> Vec<Factor> {
             name: "found_radius",
             key: "world.emission.found_radius_m",
             levels: vec![
-                level("0.1 m", nothing),
+                level("as configured", nothing),
                 level("half", |c| c.world.emission.found_radius_m *= 0.5),
                 level("double", |c| c.world.emission.found_radius_m *= 2.0),
             ],
@@ -157,7 +152,7 @@ pub fn all_factors() -> Vec<Factor> {
             name: "obstacle_threshold",
             key: "controller.obstacle_threshold",
             levels: vec![
-                level("150", nothing),
+                level("as configured", nothing),
                 level("half", |c| controller(c).obstacle_threshold *= 0.5),
                 level("double", |c| controller(c).obstacle_threshold *= 2.0),
             ],
@@ -301,12 +296,13 @@ fn estimate(values: &[f64]) -> Estimate {
     }
 }
 
+/// Both evaluations of an iteration averaged, as the reproduction's report does.
 fn both_group(r: &IterationRow) -> f64 {
-    0.5 * (r.pbest_targets_found + r.new_targets_found) as f64
+    Evaluations::Both.group(r)
 }
 
 fn both_individual(r: &IterationRow) -> f64 {
-    0.5 * (r.pbest_fitness_mean + r.new_fitness_mean)
+    Evaluations::Both.individual(r)
 }
 
 /// One row of `sensitivity.csv`: a level and neighbourhood over its runs. Start = the first
