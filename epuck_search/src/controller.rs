@@ -3,7 +3,7 @@
 use crate::{ConfigError, ControllerConfig};
 use crate::{ParamError, SearchParams};
 use epuck_interfaces::config::{
-    Avoidance, NeighbourComparison, StepOdometry, Strategy, TurnPrecision,
+    Avoidance, NeighbourComparison, SharedIntensity, StepOdometry, Strategy, TurnPrecision,
 };
 use epuck_interfaces::robot::{
     Observation, PROXIMITY_SENSORS, Pose2, ProximityReadings, VelocityCommand, wrap_angle,
@@ -132,6 +132,14 @@ struct StepMemory {
     last_pose: Pose2,
     /// Distance driven in the current step.
     travelled_m: f64,
+    /// The intensity of the last accepted observation.
+    latest_intensity: f64,
+    /// Sum and count of the samples since the last step end (for
+    /// [`SharedIntensity::StepMean`]).
+    step_sum: f64,
+    step_samples: u32,
+    /// The mean over the last completed step (the first sample before the first step end).
+    last_step_mean: f64,
 }
 
 /// The §3 chemotaxis search controller for one robot. See the crate documentation.
@@ -250,6 +258,18 @@ impl ChemotaxisController {
         self.memory.map(|m| m.previous_intensity)
     }
 
+    /// What this robot shares with its neighbours over relative localisation, per
+    /// [`SharedIntensity`] (`None` before the first valid observation after a reset: the
+    /// board then shares the sensor's reading). A simulator or a driver passes it on.
+    pub fn shared_intensity(&self) -> Option<f64> {
+        self.memory
+            .map(|m| match self.config.choices.shared_intensity {
+                SharedIntensity::LatestSample => m.latest_intensity,
+                SharedIntensity::StepEnd => m.previous_intensity,
+                SharedIntensity::StepMean => m.last_step_mean,
+            })
+    }
+
     /// Distance driven in the current step (odometry, Euclidean between observations).
     pub fn travelled_m(&self) -> f64 {
         self.memory.map_or(0.0, |m| m.travelled_m)
@@ -290,6 +310,10 @@ impl ChemotaxisController {
                     previous_intensity: obs.intensity,
                     last_pose: pose,
                     travelled_m: 0.0,
+                    latest_intensity: obs.intensity,
+                    step_sum: 0.0,
+                    step_samples: 0,
+                    last_step_mean: obs.intensity,
                 });
                 self.bearing_rad = wrap_angle(pose.heading_rad);
                 self.phase = Phase::Forward;
@@ -304,6 +328,9 @@ impl ChemotaxisController {
                     m.travelled_m += travel_m(choices.step_odometry, &m.last_pose, &pose);
                 }
                 m.last_pose = pose;
+                m.latest_intensity = obs.intensity;
+                m.step_sum += obs.intensity;
+                m.step_samples += 1;
             }
         }
         match self.phase {
@@ -322,6 +349,13 @@ impl ChemotaxisController {
     /// Step end (§3): compare with the previous measurement, keep or choose a bearing.
     fn end_step<R: Rng + ?Sized>(&mut self, obs: &Observation, rng: &mut R) -> VelocityCommand {
         self.stats.steps_completed += 1;
+        if let Some(m) = &mut self.memory
+            && m.step_samples > 0
+        {
+            m.last_step_mean = m.step_sum / f64::from(m.step_samples);
+            m.step_sum = 0.0;
+            m.step_samples = 0;
+        }
         if self.config.choices.strategy == Strategy::RandomWalk {
             // Uniform on [−π, π) around the reverse heading: any direction, one draw.
             let u: f64 = rng.random();

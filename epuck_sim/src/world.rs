@@ -27,7 +27,7 @@ use rapier2d::parry::{
 use serde::{Deserialize, Serialize};
 
 use crate::{SimError, WorldConfig, broad_phase::SweepAndPrune};
-use epuck_interfaces::config::ConfigError;
+use epuck_interfaces::config::{ConfigError, IntensityCap};
 
 /// Placement attempts per robot before giving up.
 const PLACEMENT_ATTEMPTS: usize = 10_000;
@@ -57,6 +57,9 @@ pub struct World {
     heading_dir: Vec<(f64, f64)>,
     wheels: Vec<WheelSpeeds>,
     intensity: Vec<f64>,
+    /// What each robot shares over relative localisation when its controller says
+    /// ([`World::set_shared_intensity`]); `None`: its latest sensed intensity.
+    shared: Vec<Option<f64>>,
     proximity: Vec<ProximityReadings>,
     /// Nearest hit per sensor this step (scratch).
     ray_hits: Vec<[f64; PROXIMITY_SENSORS]>,
@@ -132,6 +135,7 @@ impl World {
                 n
             ],
             intensity: vec![0.0; n],
+            shared: vec![None; n],
             proximity: vec![[clear; PROXIMITY_SENSORS]; n],
             ray_hits: vec![[f64::INFINITY; PROXIMITY_SENSORS]; n],
             sees_something: vec![false; n],
@@ -330,10 +334,15 @@ impl World {
         worst
     }
 
-    /// A target is found when a robot comes within the found radius; it is counted and
-    /// moved to a uniformly random new place (§4.1).
+    /// A target is found when a robot comes within the found radius (of its centre or its
+    /// edge, `found_measured_from`); it is counted and moved to a uniformly random new place
+    /// (§4.1).
     fn find_targets(&mut self) {
-        let found2 = self.config.emission.found_radius_m.powi(2);
+        let found2 = self
+            .config
+            .emission
+            .found_distance_m(self.config.geometry.body_radius_m)
+            .powi(2);
         for i in 0..self.robot_count() {
             for t in 0..self.targets.len() {
                 let target = self.targets[t];
@@ -356,7 +365,11 @@ impl World {
                 let d2 = (self.x[i] - target.x_m).powi(2) + (self.y[i] - target.y_m).powi(2);
                 sum += target.power / d2.max(f64::MIN_POSITIVE);
             }
-            self.intensity[i] = sum.min(emission.max_intensity);
+            self.intensity[i] = match emission.cap_applies_to {
+                IntensityCap::SensingAndFitness => sum.min(emission.max_intensity),
+                // The fitness meter caps its samples itself.
+                IntensityCap::FitnessOnly => sum,
+            };
         }
         self.sense_proximity();
     }
@@ -567,10 +580,11 @@ impl World {
         let mut best: Option<(usize, f64)> = None;
         for j in 0..self.x.len() {
             let floor = best.map_or(above_intensity, |(_, b)| b);
-            if j != i && self.intensity[j] > floor {
+            let shared = self.shared_intensity(j);
+            if j != i && shared > floor {
                 let (dx, dy) = (self.x[j] - x, self.y[j] - y);
                 if dx * dx + dy * dy <= range2 {
-                    best = Some((j, self.intensity[j]));
+                    best = Some((j, shared));
                 }
             }
         }
@@ -584,7 +598,22 @@ impl World {
         NeighbourReading {
             range_m: d2.sqrt(),
             bearing_rad: wrap_angle(dy.atan2(dx) - self.heading[i]),
-            intensity: self.intensity[j],
+            intensity: self.shared_intensity(j),
+        }
+    }
+
+    /// What robot `j` shares over relative localisation: the value its controller set, or
+    /// its latest sensed intensity (§3's "most recent perceived emission intensity").
+    pub fn shared_intensity(&self, j: usize) -> f64 {
+        self.shared[j].unwrap_or(self.intensity[j])
+    }
+
+    /// Set what robot `i` shares from now on (`None`, or a non-finite value: its latest
+    /// sensed intensity). For controllers that share something else
+    /// (`model.controller.shared_intensity`); an index out of range is ignored.
+    pub fn set_shared_intensity(&mut self, i: usize, value: Option<f64>) {
+        if let Some(slot) = self.shared.get_mut(i) {
+            *slot = value.filter(|v| v.is_finite());
         }
     }
 }

@@ -1,5 +1,6 @@
 //! Behaviour of the world: kinematics, contacts, emission, targets, sensors, determinism.
 
+use epuck_interfaces::config::{FoundMeasuredFrom, IntensityCap};
 use epuck_interfaces::robot::{Pose2, VelocityCommand};
 use epuck_sim::{Target, World, WorldConfig};
 use proptest::prelude::*;
@@ -291,6 +292,75 @@ fn intensity_follows_inverse_square_and_is_capped() {
 }
 
 #[test]
+fn intensity_cap_on_fitness_only_leaves_the_sensor_uncapped() {
+    let mut c = config(1);
+    c.emission.noise_sigma = 0.0;
+    c.emission.cap_applies_to = IntensityCap::FitnessOnly;
+    let mut world = World::new(c, 1, 10.0, 12).unwrap();
+    world.set_pose(
+        0,
+        Pose2 {
+            x_m: 1.0,
+            y_m: 1.0,
+            heading_rad: 0.0,
+        },
+    );
+    world.set_target(
+        0,
+        Target {
+            x_m: 1.0,
+            y_m: 1.12,
+            power: 10.0,
+        },
+    );
+    // The default caps this reading at 255 (test above); here the sensor reads 10 / 0.12².
+    assert!((world.intensity(0) - 10.0 / 0.0144).abs() < 1e-9);
+}
+
+#[test]
+fn found_radius_from_the_body_edge_adds_the_body_radius() {
+    let mut c = config(1);
+    c.emission.found_measured_from = FoundMeasuredFrom::BodyEdge;
+    let reach = c.emission.found_radius_m + c.geometry.body_radius_m;
+    let mut world = World::new(c, 1, 10.0, 13).unwrap();
+    world.set_pose(
+        0,
+        Pose2 {
+            x_m: 1.0,
+            y_m: 1.0,
+            heading_rad: 0.0,
+        },
+    );
+    // 0.105 m from the centre: not found from the centre (test below), found from the edge.
+    world.set_target(
+        0,
+        Target {
+            x_m: 1.105,
+            y_m: 1.0,
+            power: 10.0,
+        },
+    );
+    world.step(&[VelocityCommand::STOP]).unwrap();
+    assert_eq!(world.targets_found(), 1);
+    for (offset, found) in [(reach + 0.002, 1), (reach - 0.002, 2)] {
+        world.set_target(
+            0,
+            Target {
+                x_m: 1.0 + offset,
+                y_m: 1.0,
+                power: 10.0,
+            },
+        );
+        world.step(&[VelocityCommand::STOP]).unwrap();
+        assert_eq!(
+            world.targets_found(),
+            found,
+            "target {offset} m from the centre"
+        );
+    }
+}
+
+#[test]
 fn target_within_reach_is_found_counted_and_respawned_inside() {
     let mut world = World::new(config(1), 1, 10.0, 13).unwrap();
     world.set_pose(
@@ -445,6 +515,21 @@ fn neighbours_have_range_bearing_and_shared_intensity() {
     let mut all = 0;
     world.for_each_neighbour(0, 10.0, &mut |_| all += 1);
     assert_eq!(all, 2, "3.9 m hardware range covers both");
+    // A controller that shares something else (`model.controller.shared_intensity`): the
+    // board reports it, the brightest choice uses it; `None` or NaN falls back to the sensor.
+    let sensed = world.intensity(1);
+    world.set_shared_intensity(1, Some(sensed + 100.0));
+    let mut seen = vec![];
+    world.for_each_neighbour(0, 1.5, &mut |r| seen.push(r));
+    assert_eq!(seen[0].intensity, sensed + 100.0);
+    let brightest = world.brightest_neighbour(0, 1.5, sensed + 50.0).unwrap();
+    assert_eq!(brightest.intensity, sensed + 100.0);
+    for fallback in [None, Some(f64::NAN)] {
+        world.set_shared_intensity(1, fallback);
+        assert_eq!(world.shared_intensity(1), sensed);
+        assert!(world.brightest_neighbour(0, 1.5, sensed + 50.0).is_none());
+    }
+    world.set_shared_intensity(7, Some(1.0)); // no such robot: ignored
     let mut c = config(2);
     c.range_and_bearing.range_m = 0.5;
     let world = World::new(c, 0, 10.0, 16).unwrap();

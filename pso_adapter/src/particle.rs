@@ -4,6 +4,7 @@ use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
 
 use crate::{PsoError, PsoParams};
+use epuck_interfaces::config::FirstIteration;
 
 /// What a robot broadcasts to its neighbours after an iteration's two
 /// evaluations (§4.1: robots "communicate the resulting fitness measure").
@@ -241,13 +242,42 @@ impl Particle {
     /// personal-best re-evaluation, then the new position's evaluation.
     /// Both values are checked first, so on error nothing changes.
     /// Returns whether the personal best was replaced.
+    ///
+    /// This is [`FirstIteration::BestOfTwo`] at iteration 0; see
+    /// [`record_iteration_with`](Self::record_iteration_with).
     pub fn record_iteration(
         &mut self,
         personal_best_fitness: f64,
         position_fitness: f64,
     ) -> Result<bool, PsoError> {
+        self.record_iteration_with(
+            FirstIteration::BestOfTwo,
+            personal_best_fitness,
+            position_fitness,
+        )
+    }
+
+    /// [`record_iteration`](Self::record_iteration) with the iteration-0 rule: while the
+    /// personal best has never been evaluated (it is the initial position, which both
+    /// evaluations ran), [`FirstIteration::MeanOfTwo`] starts it at the mean of the two
+    /// values, counted as two evaluations, and returns `false`. Later iterations, and
+    /// [`FirstIteration::BestOfTwo`], record in Pugh's order.
+    pub fn record_iteration_with(
+        &mut self,
+        first_iteration: FirstIteration,
+        personal_best_fitness: f64,
+        position_fitness: f64,
+    ) -> Result<bool, PsoError> {
         check_fitness(personal_best_fitness)?;
         check_fitness(position_fitness)?;
+        if first_iteration == FirstIteration::MeanOfTwo
+            && self.personal_best_evaluations == 0
+            && self.personal_best == self.position
+        {
+            self.personal_best_fitness = 0.5 * (personal_best_fitness + position_fitness);
+            self.personal_best_evaluations = 2;
+            return Ok(false);
+        }
         self.record_personal_best_evaluation(personal_best_fitness)?;
         self.record_position_evaluation(position_fitness)
     }

@@ -16,6 +16,7 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::{FitnessMeter, Neighbourhood, Particle, ParticleState, PsoError, PsoParams};
+use epuck_interfaces::config::EvaluationOrder;
 
 /// Timing and normalisation of one robot's adaptation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -66,10 +67,25 @@ pub const EVALUATIONS_PER_ITERATION: u32 = epuck_interfaces::paper::EVALUATIONS_
 /// Which of the iteration's two evaluations is running.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum EvaluationKind {
-    /// Re-evaluation of the personal best (first, Pugh's order).
+    /// Re-evaluation of the personal best (first in Pugh's order, the default).
     PersonalBest,
     /// Evaluation of the new position.
     NewPosition,
+}
+
+impl EvaluationKind {
+    /// The iteration's first and second evaluation under `order` (`pso.evaluation_order`).
+    pub fn in_order(order: EvaluationOrder) -> [Self; 2] {
+        match order {
+            EvaluationOrder::PersonalBestFirst => [Self::PersonalBest, Self::NewPosition],
+            EvaluationOrder::PositionFirst => [Self::NewPosition, Self::PersonalBest],
+        }
+    }
+
+    /// 0 for the iteration's first evaluation under `order`, 1 for its second.
+    pub fn index(self, order: EvaluationOrder) -> u32 {
+        u32::from(Self::in_order(order)[0] != self)
+    }
 }
 
 /// A particle state as broadcast on the neighbourhood topic.
@@ -138,7 +154,8 @@ pub struct RobotAdapter<R> {
     meter: FitnessMeter,
     phase: Phase,
     iteration: u64,
-    personal_best_fitness: Option<f64>,
+    /// The fitness of the iteration's first evaluation, until the second ends.
+    first_fitness: Option<f64>,
     /// Neighbour states by iteration (the current one and the next, which a faster
     /// neighbour may already have sent).
     received: BTreeMap<u64, BTreeMap<usize, ParticleState>>,
@@ -147,7 +164,8 @@ pub struct RobotAdapter<R> {
 impl<R: Rng> RobotAdapter<R> {
     /// Robot `robot_id` of a swarm of `swarm_size`; its particle is initialised from `rng`
     /// exactly as [`crate::Swarm::new`] initialises particle `robot_id`. Returns the first
-    /// action (run the initial position as "personal best").
+    /// action (run the initial position, as the "personal best" or the "new position" per
+    /// `pso.evaluation_order`).
     pub fn new(
         robot_id: usize,
         swarm_size: usize,
@@ -176,10 +194,10 @@ impl<R: Rng> RobotAdapter<R> {
             rng,
             phase: Phase::Waiting { since_s: now_s },
             iteration: 0,
-            personal_best_fitness: None,
+            first_fitness: None,
             received: BTreeMap::new(),
         };
-        let first = adapter.start(EvaluationKind::PersonalBest, now_s);
+        let first = adapter.start(adapter.order()[0], now_s);
         Ok((adapter, first))
     }
 
@@ -198,6 +216,11 @@ impl<R: Rng> RobotAdapter<R> {
     /// The robots whose states this robot waits for, in the order the update sees them.
     pub fn neighbours(&self) -> &[usize] {
         &self.neighbours
+    }
+
+    /// The iteration's two evaluations, in the order they run (`pso.evaluation_order`).
+    fn order(&self) -> [EvaluationKind; 2] {
+        EvaluationKind::in_order(self.pso.evaluation_order)
     }
 
     fn start(&mut self, kind: EvaluationKind, now_s: f64) -> AdapterAction {
@@ -239,27 +262,33 @@ impl<R: Rng> RobotAdapter<R> {
             fitness,
             samples: self.meter.samples(),
         });
-        match kind {
-            EvaluationKind::PersonalBest => {
-                self.personal_best_fitness = Some(fitness);
-                actions.push(self.start(EvaluationKind::NewPosition, now_s));
-                self.meter.record(intensity);
+        let [first, second] = self.order();
+        if kind == first {
+            self.first_fitness = Some(fitness);
+            actions.push(self.start(second, now_s));
+            self.meter.record(intensity);
+        } else {
+            let earlier = self.first_fitness.take().unwrap_or(fitness);
+            let (pb, position) = match kind {
+                EvaluationKind::NewPosition => (earlier, fitness),
+                EvaluationKind::PersonalBest => (fitness, earlier),
+            };
+            // Both values are finite (the meter only averages finite samples).
+            if self
+                .particle
+                .record_iteration_with(self.pso.first_iteration, pb, position)
+                .is_ok()
+            {
+                actions.push(AdapterAction::Broadcast(ParticleMessage {
+                    robot_id: self.robot_id,
+                    iteration: self.iteration,
+                    state: self.particle.state(),
+                }));
             }
-            EvaluationKind::NewPosition => {
-                let pb = self.personal_best_fitness.take().unwrap_or(fitness);
-                // Both values are finite (the meter only averages finite samples).
-                if self.particle.record_iteration(pb, fitness).is_ok() {
-                    actions.push(AdapterAction::Broadcast(ParticleMessage {
-                        robot_id: self.robot_id,
-                        iteration: self.iteration,
-                        state: self.particle.state(),
-                    }));
-                }
-                self.phase = Phase::Waiting { since_s: now_s };
-                actions.extend(self.try_move(now_s, false));
-                if matches!(self.phase, Phase::Evaluating { .. }) {
-                    self.meter.record(intensity);
-                }
+            self.phase = Phase::Waiting { since_s: now_s };
+            actions.extend(self.try_move(now_s, false));
+            if matches!(self.phase, Phase::Evaluating { .. }) {
+                self.meter.record(intensity);
             }
         }
         actions
@@ -335,6 +364,7 @@ impl<R: Rng> RobotAdapter<R> {
         };
         self.iteration += 1;
         self.received.retain(|&it, _| it >= self.iteration);
-        vec![moved, self.start(EvaluationKind::PersonalBest, now_s)]
+        let first = self.order()[0];
+        vec![moved, self.start(first, now_s)]
     }
 }

@@ -91,7 +91,7 @@ impl<R: Rng> Swarm<R> {
             .zip(personal_best_fitness)
             .zip(position_fitness)
         {
-            p.record_iteration(pb, pos)?;
+            p.record_iteration_with(self.params.first_iteration, pb, pos)?;
         }
         let states: Vec<ParticleState> = self.particles.iter().map(Particle::state).collect();
         for (i, (p, rng)) in self.particles.iter_mut().zip(&mut self.rngs).enumerate() {

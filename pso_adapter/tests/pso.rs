@@ -1,5 +1,6 @@
 //! Behavioural tests of the noise-resistant PSO core (Pugh & Martinoli §2, §4.1).
 
+use epuck_interfaces::config::FirstIteration;
 use pso_adapter::neighbourhood_best;
 use pso_adapter::{Neighbourhood, Particle, ParticleState, PsoError, PsoParams, Swarm};
 use rand::{RngExt, SeedableRng};
@@ -191,6 +192,46 @@ fn fresh_particle_first_iteration() {
     assert_eq!(
         (s.personal_best_fitness(), s.personal_best_evaluations()),
         (0.6, 1)
+    );
+}
+
+#[test]
+fn first_iteration_best_of_two_or_mean_of_two() {
+    let params = PsoParams::default();
+    // Best of two (default): the better value, counted once.
+    let mut best = Particle::new(&params, &mut rng(9)).unwrap();
+    best.record_iteration_with(FirstIteration::BestOfTwo, 0.2, 0.6)
+        .unwrap();
+    assert_eq!(
+        (
+            best.personal_best_fitness(),
+            best.personal_best_evaluations()
+        ),
+        (0.6, 1)
+    );
+    // Mean of two: both evaluations ran the initial position, so they are averaged.
+    let mut mean = Particle::new(&params, &mut rng(9)).unwrap();
+    let initial = mean.position().to_vec();
+    assert!(
+        !mean
+            .record_iteration_with(FirstIteration::MeanOfTwo, 0.2, 0.6)
+            .unwrap()
+    );
+    assert_eq!(mean.personal_best(), initial.as_slice());
+    assert!((mean.personal_best_fitness() - 0.4).abs() < 1e-12);
+    assert_eq!(mean.personal_best_evaluations(), 2);
+    // Later iterations are Pugh's: (2 · 0.4 + 0.1) / 3 = 0.3, then 0.35 > 0.3 replaces.
+    mean.update(&[0.9; 4], &params, &mut rng(3)).unwrap();
+    assert!(
+        mean.record_iteration_with(FirstIteration::MeanOfTwo, 0.1, 0.35)
+            .unwrap()
+    );
+    assert_eq!(
+        (
+            mean.personal_best_fitness(),
+            mean.personal_best_evaluations()
+        ),
+        (0.35, 1)
     );
 }
 

@@ -1,5 +1,6 @@
 //! One robot's side of the distributed PSO against the in-process swarm.
 
+use epuck_interfaces::config::{EvaluationOrder, FirstIteration};
 use pso_adapter::{
     AdapterAction, AdapterConfig, EvaluationKind, Neighbourhood, ParticleMessage, PsoParams,
     Rejected, RobotAdapter, Swarm,
@@ -31,17 +32,38 @@ fn config(evaluation_s: f64) -> AdapterConfig {
 /// in-process swarm does when fed the fitness values the robots measured.
 #[test]
 fn distributed_adapters_match_the_in_process_swarm_bit_for_bit() {
+    adapters_match_the_swarm(PsoParams::default());
+}
+
+/// The same with the other evaluation order and iteration-0 rule: the adapters run the new
+/// position first and the swarm, given the same values by kind, still agrees bit for bit.
+#[test]
+fn position_first_and_mean_of_two_match_the_in_process_swarm_too() {
+    adapters_match_the_swarm(PsoParams {
+        evaluation_order: EvaluationOrder::PositionFirst,
+        first_iteration: FirstIteration::MeanOfTwo,
+        ..PsoParams::default()
+    });
+}
+
+fn adapters_match_the_swarm(pso: PsoParams) {
     let n = 12;
     let nb = Neighbourhood::Ring { per_side: 2 };
-    let pso = PsoParams::default();
+    let order = EvaluationKind::in_order(pso.evaluation_order);
     let mut robots = Vec::new();
     let mut running = Vec::new();
     for i in 0..n {
         let (a, first) =
             RobotAdapter::new(i, n, nb, pso.clone(), config(2.0), rng(i), 0.0).unwrap();
-        let AdapterAction::Run { candidate, .. } = first else {
+        let AdapterAction::Run {
+            candidate,
+            evaluation,
+            ..
+        } = first
+        else {
             panic!("first action must be Run")
         };
+        assert_eq!(evaluation, order[0]);
         robots.push(a);
         running.push(candidate);
     }
@@ -50,6 +72,7 @@ fn distributed_adapters_match_the_in_process_swarm_bit_for_bit() {
     let mut pos_fit = vec![f64::NAN; n];
     let mut moved = 0;
     let mut samples_per_evaluation = Vec::new();
+    let mut kinds_run = Vec::new();
     for k in 0..2000u64 {
         let t = k as f64 * DT;
         let mut outbox = Vec::new();
@@ -57,7 +80,14 @@ fn distributed_adapters_match_the_in_process_swarm_bit_for_bit() {
             let s = intensity(&running[i], i, k);
             for action in robots[i].on_sample(t, s) {
                 match action {
-                    AdapterAction::Run { candidate, .. } => running[i] = candidate,
+                    AdapterAction::Run {
+                        candidate,
+                        evaluation,
+                        ..
+                    } => {
+                        kinds_run.push(evaluation);
+                        running[i] = candidate;
+                    }
                     AdapterAction::Broadcast(m) => outbox.push(m),
                     AdapterAction::Evaluated {
                         evaluation,
@@ -83,7 +113,13 @@ fn distributed_adapters_match_the_in_process_swarm_bit_for_bit() {
                 for i in 0..n {
                     if robots[i].neighbours().contains(&m.robot_id) {
                         for action in robots[i].on_neighbour(t, m.clone()).unwrap() {
-                            if let AdapterAction::Run { candidate, .. } = action {
+                            if let AdapterAction::Run {
+                                candidate,
+                                evaluation,
+                                ..
+                            } = action
+                            {
+                                kinds_run.push(evaluation);
                                 running[i] = candidate;
                             }
                         }
@@ -112,6 +148,14 @@ fn distributed_adapters_match_the_in_process_swarm_bit_for_bit() {
         }
     }
     assert!(moved >= 7, "{moved}");
+    // Every robot alternates the two kinds in the configured order.
+    assert!(
+        kinds_run
+            .chunks(n)
+            .enumerate()
+            .all(|(k, c)| c.iter().all(|&e| e == order[(k + 1) % 2])),
+        "{kinds_run:?}"
+    );
     // 2 s of 64-ms samples is 31.25 samples: 31 or 32 depending on where the evaluation
     // starts between two samples (a 120-s evaluation is exactly 1875, see below).
     assert!(

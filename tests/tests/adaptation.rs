@@ -83,3 +83,63 @@ fn scenario_phases_switch_targets() {
         assert!(targets.iter().all(|t| t.power == expected.2));
     }
 }
+
+/// `pso.evaluation_order = position_first` runs the new positions first: at iteration 0
+/// both sets are the initial positions, so the first evaluation of a position-first run is
+/// the default run's personal-best evaluation, bit for bit, and vice versa.
+/// `pso.first_iteration = mean_of_two` starts every personal best at the mean of those two.
+#[test]
+fn evaluation_order_and_first_iteration_rule() {
+    use epuck_interfaces::config::{EvaluationOrder, FirstIteration};
+    let mut config = ExperimentConfig {
+        iterations: 1,
+        evaluation_s: 10.0,
+        seed: 5,
+        ..ExperimentConfig::default()
+    };
+    config.world.robots = 8;
+    let default = run(config.clone());
+    let mut swapped = config.clone();
+    swapped.pso.evaluation_order = EvaluationOrder::PositionFirst;
+    let swapped = run(swapped);
+    assert_eq!(swapped[0].new_position, default[0].personal_best);
+    assert_eq!(swapped[0].personal_best, default[0].new_position);
+    assert_ne!(default[0].personal_best, default[0].new_position);
+
+    let best = |o: &IterationOutcome, mean: bool| -> Vec<f64> {
+        let (a, b) = (&o.personal_best.individual, &o.new_position.individual);
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| if mean { 0.5 * (x + y) } else { x.max(*y) })
+            .collect()
+    };
+    config.pso.first_iteration = FirstIteration::MeanOfTwo;
+    let mut a = Adaptation::new(config).unwrap();
+    let o = a.run_iteration().unwrap();
+    let fitness: Vec<f64> = a
+        .swarm()
+        .particles()
+        .iter()
+        .map(|p| p.personal_best_fitness())
+        .collect();
+    assert_eq!(fitness, best(&o, true));
+    assert!(
+        a.swarm()
+            .particles()
+            .iter()
+            .all(|p| p.personal_best_evaluations() == 2)
+    );
+    let mut b = Adaptation::new(ExperimentConfig {
+        pso: Default::default(),
+        ..a.config().clone()
+    })
+    .unwrap();
+    let o = b.run_iteration().unwrap();
+    let fitness: Vec<f64> = b
+        .swarm()
+        .particles()
+        .iter()
+        .map(|p| p.personal_best_fitness())
+        .collect();
+    assert_eq!(fitness, best(&o, false));
+}

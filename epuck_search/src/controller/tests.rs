@@ -944,3 +944,38 @@ fn random_walk_ignores_intensity_and_neighbours() {
     decide(&mut chemotaxis, 0.0, 10.0, 20.0, &brighter, &mut rng);
     assert_eq!(chemotaxis.last_decision(), Some(Decision::KeepBearing));
 }
+
+#[test]
+fn shared_intensity_latest_sample_step_end_or_step_mean() {
+    let mut rng = CountingRng::new(23);
+    let share = |mode: SharedIntensity, rng: &mut CountingRng| -> Vec<f64> {
+        let mut ctrl = controller_with(params(0.25, 0.0, 0.5, 0.5), |c| c.shared_intensity = mode);
+        assert_eq!(
+            ctrl.shared_intensity(),
+            None,
+            "nothing to share before a sample"
+        );
+        // Start at 10, then samples 20, 30, 40 at x = 0.1, 0.2, 0.3: the third ends the
+        // 0.25-m step (rising: 40 > 10, bearing kept), then 50 at x = 0.4.
+        let mut shared = Vec::new();
+        for (k, intensity) in [10.0, 20.0, 30.0, 40.0, 50.0].into_iter().enumerate() {
+            ctrl.step(&obs_at(0.1 * k as f64, 0.0, intensity, &NONE), rng);
+            shared.push(ctrl.shared_intensity().unwrap());
+        }
+        assert_eq!(ctrl.stats().steps_completed, 1);
+        shared
+    };
+    assert_eq!(
+        share(SharedIntensity::LatestSample, &mut rng),
+        [10.0, 20.0, 30.0, 40.0, 50.0]
+    );
+    assert_eq!(
+        share(SharedIntensity::StepEnd, &mut rng),
+        [10.0, 10.0, 10.0, 40.0, 40.0]
+    );
+    // The mean of the step's samples after its start (20, 30, 40).
+    assert_eq!(
+        share(SharedIntensity::StepMean, &mut rng),
+        [10.0, 10.0, 10.0, 30.0, 30.0]
+    );
+}

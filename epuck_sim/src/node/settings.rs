@@ -5,8 +5,8 @@
 use std::time::Duration;
 
 use clap::{Parser, ValueEnum};
-use epuck_interfaces::config::ExperimentConfig;
 use epuck_interfaces::config::args::ExperimentArgs;
+use epuck_interfaces::config::{ExperimentConfig, SharedIntensity};
 use epuck_interfaces::naming;
 use epuck_interfaces::ros_args::RosArgs;
 use serde::Serialize;
@@ -258,6 +258,20 @@ impl Settings {
         domain_id: u16,
     ) -> Result<Self, String> {
         experiment.validate().map_err(|e| e.to_string())?;
+        let shared = match experiment.model.controller.shared_intensity {
+            SharedIntensity::LatestSample => None,
+            SharedIntensity::StepEnd => Some("step_end"),
+            SharedIntensity::StepMean => Some("step_mean"),
+        };
+        if let Some(shared) = shared {
+            // The search node would have to publish what it shares, and the lockstep to
+            // order it before the next step's relative localisation: not built yet.
+            return Err(format!(
+                "model.controller.shared_intensity = {shared} runs in process only (swarm \
+                 adapt, evaluate, reproduce, sensitivity); the simulator node's relative \
+                 localisation shares every robot's latest sample (latest_sample)"
+            ));
+        }
         let o = &options;
         if !(o.rate.is_finite() && o.rate > 0.0) {
             return Err(format!("--rate must be finite and > 0, got {}", o.rate));
@@ -396,6 +410,15 @@ mod tests {
                 .steps,
             Some(3 * 2 * 938) // 60 / 0.064 = 937.5, rounded
         );
+    }
+
+    #[test]
+    fn choices_the_node_does_not_implement_are_refused() {
+        let mut e = ExperimentConfig::default();
+        e.model.controller.shared_intensity = SharedIntensity::StepMean;
+        let err = Settings::new(&e, Options::default(), 0).unwrap_err();
+        assert!(err.contains("shared_intensity = step_mean"), "{err}");
+        assert!(err.contains("in process only"), "{err}");
     }
 
     #[test]

@@ -30,14 +30,14 @@ use serde::{Deserialize, Serialize};
 
 pub use controller::ControllerConfig;
 pub use model::{
-    Avoidance, ControllerChoices, ModelChoices, NeighbourComparison, StepOdometry, Strategy,
-    TurnPrecision,
+    Avoidance, ControllerChoices, ModelChoices, NeighbourComparison, SharedIntensity, StepOdometry,
+    Strategy, TurnPrecision,
 };
 pub use neighbourhood::Neighbourhood;
-pub use pso::PsoParams;
+pub use pso::{EvaluationOrder, FirstIteration, PsoParams};
 pub use scenario::{BetweenEvaluations, Scenario, ScenarioPhase};
 pub use search::{PARAM_COUNT, PARAM_NAMES, ParamError, ParamRanges, SearchParams};
-pub use world::WorldConfig;
+pub use world::{FoundMeasuredFrom, IntensityCap, WorldConfig};
 
 use crate::paper;
 use crate::seeds::{Stream, derive};

@@ -2,10 +2,11 @@
 //! has to decide. Each is named, has a default (our reading of the paper, said why) and at
 //! least one alternative, so a study can vary it (README "Model choices").
 //!
-//! Choices that already live elsewhere keep their keys: `controller.keep_bearing_on_equal`
+//! Choices of other parts live in their sections: `controller.keep_bearing_on_equal`
 //! (what an equal intensity means), `between_evaluations` (keep or respawn),
 //! `controller.forward_speed_m_s`, `controller.obstacle_threshold`,
-//! `world.emission.found_radius_m`.
+//! `world.emission.found_radius_m`, `world.emission.found_measured_from`,
+//! `world.emission.cap_applies_to`, `pso.evaluation_order`, `pso.first_iteration`.
 
 use serde::{Deserialize, Serialize};
 
@@ -35,6 +36,27 @@ pub struct ControllerChoices {
     pub turn: TurnPrecision,
     /// The search itself: the §3 chemotaxis, or a random-walk baseline.
     pub strategy: Strategy,
+    /// What a robot shares with its neighbours over relative localisation.
+    pub shared_intensity: SharedIntensity,
+}
+
+/// §3: robots "continually share their current position and most recent perceived emission
+/// intensity". Most recent could be the last control step's sample, or the last
+/// measurement the robot made as a measurement (at a step end), or a mean over its step.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SharedIntensity {
+    /// The intensity sampled at this control step (default: "continually ... most
+    /// recent"). Neighbours read it in the same control step.
+    #[default]
+    LatestSample,
+    /// The intensity measured at the robot's last step end (or at the start of its first
+    /// step), the value it compared its own progress with.
+    StepEnd,
+    /// The mean of every sample of the robot's last completed step (from the sample after
+    /// the step end before it, through the turn, to its step end; before the first step
+    /// end, the first sample): less noisy, older.
+    StepMean,
 }
 
 impl Default for ControllerChoices {
@@ -47,6 +69,7 @@ impl Default for ControllerChoices {
             avoidance_travel_counts: true,
             turn: TurnPrecision::default(),
             strategy: Strategy::default(),
+            shared_intensity: SharedIntensity::default(),
         }
     }
 }
@@ -136,7 +159,7 @@ mod tests {
         let m: ModelChoices = toml::from_str(
             "[controller]\nneighbour_comparison = \"previous\"\navoidance = \"proportional\"\n\
              step_odometry = \"signed_wheel_travel\"\navoidance_travel_counts = false\n\
-             turn = \"overshoot\"\nstrategy = \"random_walk\"\n",
+             turn = \"overshoot\"\nstrategy = \"random_walk\"\nshared_intensity = \"step_mean\"\n",
         )
         .unwrap();
         assert_eq!(
@@ -148,6 +171,7 @@ mod tests {
                 avoidance_travel_counts: false,
                 turn: TurnPrecision::Overshoot,
                 strategy: Strategy::RandomWalk,
+                shared_intensity: SharedIntensity::StepMean,
             }
         );
         let e = toml::from_str::<ModelChoices>("[controller]\nturning = \"exact\"\n").unwrap_err();

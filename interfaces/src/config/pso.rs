@@ -40,6 +40,41 @@ pub struct PsoParams {
     pub evaluation_min: f64,
     /// See [`PsoParams::evaluation_min`] (§4.1: 1.0).
     pub evaluation_max: f64,
+    /// Which of an iteration's two evaluations runs first in the arena (§4.1 names both,
+    /// not their order). The bookkeeping is Pugh's either way: the re-evaluation is
+    /// averaged in, then the new position is compared with the updated mean.
+    pub evaluation_order: EvaluationOrder,
+    /// How iteration 0 counts its two evaluations, which both run the initial position
+    /// (the personal best is the initial position until it has been evaluated).
+    pub first_iteration: FirstIteration,
+}
+
+/// The order of an iteration's two evaluations.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EvaluationOrder {
+    /// Re-evaluate the personal best, then evaluate the new position (default: §4.1
+    /// describes the re-evaluation first, and Pugh's bookkeeping uses it first).
+    #[default]
+    PersonalBestFirst,
+    /// Evaluate the new position, then re-evaluate the personal best (both still decided
+    /// at the iteration's start: the re-evaluation runs the personal best as it was).
+    PositionFirst,
+}
+
+/// What iteration 0 does with its two evaluations of the same (initial) position.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FirstIteration {
+    /// Pugh's bookkeeping applied literally (default): the re-evaluation sets the personal
+    /// best's fitness (one evaluation), and the position's evaluation replaces it when
+    /// strictly higher, so the personal best starts at the better of two noisy values,
+    /// counted as one evaluation.
+    #[default]
+    BestOfTwo,
+    /// Both evaluations measure the same parameters: the personal best starts at their
+    /// mean, counted as two evaluations (no upward bias from taking a maximum).
+    MeanOfTwo,
 }
 
 impl Default for PsoParams {
@@ -54,6 +89,8 @@ impl Default for PsoParams {
             initial_position_max: paper::PSO_UNIT_RANGE[1],
             evaluation_min: paper::PSO_UNIT_RANGE[0],
             evaluation_max: paper::PSO_UNIT_RANGE[1],
+            evaluation_order: EvaluationOrder::default(),
+            first_iteration: FirstIteration::default(),
         }
     }
 }

@@ -69,8 +69,14 @@ pub struct EmissionConfig {
     pub noise_sigma: f64,
     /// Upper intensity limit (§4.1: 255); also the normaliser of individual fitness.
     pub max_intensity: f64,
-    /// A target is found when a robot's centre comes within this distance (§4.1: 0.10 m).
+    /// A target is found when a robot comes within this distance of it (§4.1: "within
+    /// range r = 0.10 m"), measured per [`Self::found_measured_from`].
     pub found_radius_m: f64,
+    /// Where on the robot [`Self::found_radius_m`] is measured from (§4.1 does not say).
+    pub found_measured_from: FoundMeasuredFrom,
+    /// What the upper limit [`Self::max_intensity`] caps (§4.1 gives the limit, not where
+    /// it applies).
+    pub cap_applies_to: IntensityCap,
 }
 
 impl Default for EmissionConfig {
@@ -79,8 +85,51 @@ impl Default for EmissionConfig {
             noise_sigma: paper::NOISE_SIGMA,
             max_intensity: paper::MAX_INTENSITY,
             found_radius_m: paper::FOUND_RADIUS_M,
+            found_measured_from: FoundMeasuredFrom::default(),
+            cap_applies_to: IntensityCap::default(),
         }
     }
+}
+
+impl EmissionConfig {
+    /// Centre-to-target distance below which a target is found: the found radius, plus
+    /// the body radius when it is measured from the body's edge.
+    pub fn found_distance_m(&self, body_radius_m: f64) -> f64 {
+        match self.found_measured_from {
+            FoundMeasuredFrom::Centre => self.found_radius_m,
+            FoundMeasuredFrom::BodyEdge => self.found_radius_m + body_radius_m,
+        }
+    }
+}
+
+/// "If a robot comes within range r = 0.10 m of a target" (§4.1): of the robot's centre or
+/// of its body?
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FoundMeasuredFrom {
+    /// The robot's centre, where its intensity sensor is modelled (default: the same point
+    /// the emission law's `d_ij` is measured from).
+    #[default]
+    Centre,
+    /// The robot's body edge: the centre within `r` + body radius (0.137 m on the e-puck),
+    /// as a target touched by a robot's bumper would count.
+    BodyEdge,
+}
+
+/// Where the sensor limit of §4.1 ("upper limit of 255") applies. A cap on sensing alone
+/// is the same as both: individual fitness is computed from the sensed value.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IntensityCap {
+    /// The sensor saturates (default: a real light or sound sensor does): the controller
+    /// and the fitness both see at most `max_intensity`, so near a target the intensity
+    /// stops rising and step ends compare equal readings.
+    #[default]
+    SensingAndFitness,
+    /// Only the fitness sample is capped (and normalised) at `max_intensity`; the
+    /// controller compares uncapped intensities, so the gradient stays visible up to the
+    /// found radius.
+    FitnessOnly,
 }
 
 /// IR proximity sensors: a ray from each sensor's mount point along its direction, turned

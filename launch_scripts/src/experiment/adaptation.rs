@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 
 use super::stats::mean_and_sem;
 use crate::seeds::{Stream, derive};
-use epuck_interfaces::config::{ConfigError, ExperimentConfig};
+use epuck_interfaces::config::{ConfigError, EvaluationOrder, ExperimentConfig, SharedIntensity};
 
 /// Where the wall time of evaluations went (see [`Adaptation::evaluate_profiled`]).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -49,7 +49,7 @@ pub struct IterationOutcome {
     pub iteration: usize,
     /// Index of the scenario phase that was active.
     pub phase: usize,
-    /// The re-evaluation of every personal best (run first, Pugh's order).
+    /// The re-evaluation of every personal best (run first in Pugh's order, the default).
     pub personal_best: Evaluation,
     /// The evaluation of every new position.
     pub new_position: Evaluation,
@@ -240,6 +240,15 @@ impl Adaptation {
             ctrl.reset();
             meter.reset();
         }
+        // A controller that shares something other than its latest sample tells the world
+        // after every control step; neighbours read it at the next (a robot's broadcast
+        // reaches the others one control step later, whatever the robots' order).
+        let shares = self.config.model.controller.shared_intensity != SharedIntensity::LatestSample;
+        if shares {
+            for i in 0..n {
+                self.world.set_shared_intensity(i, None);
+            }
+        }
         let found_before = self.world.targets_found();
         for _ in 0..self.config.steps_per_evaluation() {
             let t0 = PROFILE.then(Instant::now);
@@ -248,6 +257,11 @@ impl Adaptation {
                 let obs = robot.observe();
                 self.meters[i].record(obs.intensity);
                 self.commands[i] = self.controllers[i].step(&obs, &mut self.controller_rngs[i]);
+            }
+            if shares {
+                for (i, c) in self.controllers.iter().enumerate() {
+                    self.world.set_shared_intensity(i, c.shared_intensity());
+                }
             }
             let t1 = PROFILE.then(Instant::now);
             self.world.step(&self.commands)?;
@@ -316,9 +330,10 @@ impl Adaptation {
         })
     }
 
-    /// One PSO iteration: apply the scenario phase, re-evaluate every personal best, evaluate
-    /// every new position, then let the swarm move (§4.1, Pugh's noise-resistant PSO). At
-    /// iteration 0 the personal best is the initial position, so it is evaluated twice.
+    /// One PSO iteration: apply the scenario phase, re-evaluate every personal best and
+    /// evaluate every new position (in `pso.evaluation_order`), then let the swarm move
+    /// (§4.1, Pugh's noise-resistant PSO). At iteration 0 the personal best is the initial
+    /// position, so it is evaluated twice (`pso.first_iteration` says how that counts).
     pub fn run_iteration(&mut self) -> Result<IterationOutcome, AdaptationError> {
         let phase = self.config.scenario.phase_index_at(self.iteration);
         if phase != self.phase {
@@ -326,10 +341,19 @@ impl Adaptation {
             self.phase = phase;
             self.phase_changed = true;
         }
+        // Both sets are decided now, whichever runs first (`pso.evaluation_order`).
         let pbest_params = self.scale(&self.swarm.evaluation_personal_bests())?;
-        let personal_best = self.evaluate(&pbest_params)?;
         let new_position_params = self.scale(&self.swarm.evaluation_positions())?;
-        let new_position = self.evaluate(&new_position_params)?;
+        let (personal_best, new_position) = match self.config.pso.evaluation_order {
+            EvaluationOrder::PersonalBestFirst => {
+                let pb = self.evaluate(&pbest_params)?;
+                (pb, self.evaluate(&new_position_params)?)
+            }
+            EvaluationOrder::PositionFirst => {
+                let position = self.evaluate(&new_position_params)?;
+                (self.evaluate(&pbest_params)?, position)
+            }
+        };
         self.swarm
             .step(&personal_best.individual, &new_position.individual)?;
         let (best_particle, best) = self.swarm.best_particle();

@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 
 use epuck_interfaces::msg::epuck::{ParticleState, SwarmStatus};
 use epuck_search::SearchParams;
+use pso_adapter::EvaluationKind;
 
 use crate::experiment::{Evaluation, ExperimentConfig, IterationOutcome};
 
@@ -142,6 +143,13 @@ impl Monitor {
                     .unwrap_or_default()
             })
             .collect();
+        // Group fitness of the iteration's first and second evaluation, by kind.
+        let in_evaluation = [
+            found_before[1] - found_before[0].min(found_before[1]),
+            found_before[2] - found_before[1].min(found_before[2]),
+        ];
+        let order = self.config.pso.evaluation_order;
+        let found = |kind: EvaluationKind| in_evaluation[kind.index(order) as usize];
         let steps = (iteration + 1) * self.config.steps_per_iteration();
         let it = usize::try_from(iteration).unwrap_or(usize::MAX);
         IterationOutcome {
@@ -152,12 +160,12 @@ impl Monitor {
                     .iter()
                     .map(|s| s.personal_best_evaluation_fitness)
                     .collect(),
-                targets_found: found_before[1] - found_before[0].min(found_before[1]),
+                targets_found: found(EvaluationKind::PersonalBest),
                 rejected_samples: states.iter().map(|s| s.rejected_samples).sum(),
             },
             new_position: Evaluation {
                 individual: states.iter().map(|s| s.position_fitness).collect(),
-                targets_found: found_before[2] - found_before[1].min(found_before[2]),
+                targets_found: found(EvaluationKind::NewPosition),
                 rejected_samples: 0,
             },
             new_position_params: params,
@@ -242,5 +250,20 @@ mod tests {
         assert_eq!(m.on_state(&state(0, 0, 0.3)), Err(Ignored::OutOfRun(0)));
         assert_eq!(m.on_state(&state(0, 2, 0.3)), Err(Ignored::OutOfRun(2)));
         assert_eq!(m.on_state(&state(5, 1, 0.3)), Err(Ignored::UnknownRobot(5)));
+    }
+
+    #[test]
+    fn position_first_swaps_which_evaluation_is_which() {
+        let mut c = config();
+        c.pso.evaluation_order = epuck_interfaces::config::EvaluationOrder::PositionFirst;
+        let mut m = Monitor::new(c);
+        m.on_status(&status(0, 0, 0, 0));
+        m.on_status(&status(0, 1, 4, 0)); // evaluation 0 (the new positions) found 4
+        m.on_status(&status(1, 0, 11, 0)); // evaluation 1 (the personal bests) found 7
+        m.on_state(&state(0, 0, 0.3)).unwrap();
+        m.on_state(&state(1, 0, 0.4)).unwrap();
+        let rows = m.take_ready();
+        assert_eq!(rows[0].new_position.targets_found, 4);
+        assert_eq!(rows[0].personal_best.targets_found, 7);
     }
 }

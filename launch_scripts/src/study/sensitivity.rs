@@ -10,7 +10,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
 use epuck_interfaces::config::{
-    Avoidance, BetweenEvaluations, ExperimentConfig, NeighbourComparison, Scenario, StepOdometry,
+    Avoidance, BetweenEvaluations, EvaluationOrder, ExperimentConfig, FirstIteration,
+    FoundMeasuredFrom, IntensityCap, NeighbourComparison, Scenario, SharedIntensity, StepOdometry,
     TurnPrecision,
 };
 use pso_adapter::Neighbourhood;
@@ -146,6 +147,59 @@ pub fn all_factors() -> Vec<Factor> {
                 level("as configured", nothing),
                 level("half", |c| c.world.emission.found_radius_m *= 0.5),
                 level("double", |c| c.world.emission.found_radius_m *= 2.0),
+            ],
+        },
+        Factor {
+            name: "found_measured_from",
+            key: "world.emission.found_measured_from",
+            levels: vec![
+                level("centre", nothing),
+                level("body edge", |c| {
+                    c.world.emission.found_measured_from = FoundMeasuredFrom::BodyEdge
+                }),
+            ],
+        },
+        Factor {
+            name: "intensity_cap",
+            key: "world.emission.cap_applies_to",
+            levels: vec![
+                level("sensing and fitness", nothing),
+                level("fitness only", |c| {
+                    c.world.emission.cap_applies_to = IntensityCap::FitnessOnly
+                }),
+            ],
+        },
+        Factor {
+            name: "shared_intensity",
+            key: "model.controller.shared_intensity",
+            levels: vec![
+                level("latest sample", nothing),
+                level("step end", |c| {
+                    c.model.controller.shared_intensity = SharedIntensity::StepEnd
+                }),
+                level("step mean", |c| {
+                    c.model.controller.shared_intensity = SharedIntensity::StepMean
+                }),
+            ],
+        },
+        Factor {
+            name: "evaluation_order",
+            key: "pso.evaluation_order",
+            levels: vec![
+                level("personal best first", nothing),
+                level("position first", |c| {
+                    c.pso.evaluation_order = EvaluationOrder::PositionFirst
+                }),
+            ],
+        },
+        Factor {
+            name: "first_iteration",
+            key: "pso.first_iteration",
+            levels: vec![
+                level("best of two", nothing),
+                level("mean of two", |c| {
+                    c.pso.first_iteration = FirstIteration::MeanOfTwo
+                }),
             ],
         },
         Factor {

@@ -304,10 +304,7 @@ impl<R: Rng> AdapterCore<R> {
             valid_from: Time::from_secs_f64(start_s),
             duration_s: self.setup.effective_evaluation_s(),
             iteration,
-            evaluation: match evaluation {
-                EvaluationKind::PersonalBest => 0,
-                EvaluationKind::NewPosition => 1,
-            },
+            evaluation: evaluation.index(self.setup.pso.evaluation_order),
             step_size_m: p.step_size_m,
             rl_range_m: p.rl_range_m,
             cw_limit_rad: p.cw_limit_rad,

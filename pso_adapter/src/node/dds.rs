@@ -15,7 +15,7 @@ use tokio::sync::watch;
 
 use super::core::{AdapterCore, Output};
 use super::settings::{FitnessFrom, NEIGHBOURHOOD_TOPIC, NODE_NAME, Settings};
-use crate::{EvaluationKind, Rejected};
+use crate::Rejected;
 
 /// What an adapter node did, printed at exit.
 #[derive(Debug, Clone, Default, Serialize)]
@@ -133,6 +133,7 @@ pub async fn run(
     });
 
     let expected_samples = settings.setup.steps_per_evaluation() as u64;
+    let pso_order = settings.setup.pso.evaluation_order;
     let carry_out = |outs: Vec<Output>, summary: &mut Summary, write: &mut WarnCounter| {
         for o in outs {
             match o {
@@ -155,7 +156,8 @@ pub async fn run(
                     if samples != expected_samples {
                         summary.short_evaluations += 1;
                     }
-                    if evaluation == EvaluationKind::NewPosition {
+                    // An iteration is done when its second evaluation is.
+                    if evaluation.index(pso_order) == 1 {
                         summary.iterations += 1;
                     }
                 }
