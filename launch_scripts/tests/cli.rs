@@ -170,6 +170,8 @@ fn reproduce_tiny_grid_end_to_end_with_shards_and_aggregate() {
         "1",
         "--group-evaluations",
         "1",
+        "--baseline-evaluations",
+        "10",
         "--quiet",
         "--out",
         out_s,
@@ -187,7 +189,20 @@ fn reproduce_tiny_grid_end_to_end_with_shards_and_aggregate() {
     second.extend(["--shard", "2/2"]);
     let o = swarm(&second);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("baselines of 2 scenarios"));
+    let report = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
+    assert_eq!(
+        report
+            .matches("### Baselines: adaptation against fixed controllers")
+            .count(),
+        2,
+        "{report}"
+    );
+    assert!(report.contains("Is adaptation better than the best fixed controller?"));
     for f in [
+        "baselines.csv",
+        "baselines/static/baselines.json",
+        "baselines/non-static/landscape/landscape-spec.json",
         "REPORT.md",
         "curves.csv",
         "final.csv",
@@ -206,6 +221,12 @@ fn reproduce_tiny_grid_end_to_end_with_shards_and_aggregate() {
     let o = swarm(&common);
     assert!(o.status.success());
     assert!(String::from_utf8_lossy(&o.stdout).contains("0 runs completed now"));
+    // ... and the stored baselines are reported again, not measured again.
+    assert!(!String::from_utf8_lossy(&o.stdout).contains("baselines of"));
+    assert_eq!(
+        std::fs::read_to_string(out.join("REPORT.md")).unwrap(),
+        report
+    );
     let mut other = common.to_vec();
     other[2] = "3";
     let o = swarm(&other);

@@ -59,7 +59,7 @@ fn analyse(dir: &Path, spec: &GridSpec) {
         loaded.missing.len()
     );
     let agg = aggregate(spec, &loaded.records, 2);
-    write_outputs(dir, spec, &loaded.records, &agg, Evaluations::Both).unwrap();
+    write_outputs(dir, spec, &loaded.records, &agg, Evaluations::Both, &[]).unwrap();
 }
 
 /// The byte content of every aggregated output file except the figures (whose bytes may

@@ -16,6 +16,7 @@ use super::report;
 use crate::experiment::record::write_atomic;
 use crate::reproduction::grid::{GridSpec, Job};
 use crate::reproduction::runs::RunRecord;
+use crate::study::baselines::ScenarioBaselines;
 
 fn csv_bytes<T: Serialize>(rows: impl IntoIterator<Item = T>) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
@@ -90,6 +91,53 @@ pub fn output_files(spec: &GridSpec) -> Vec<PathBuf> {
     files
 }
 
+/// The baselines' table (one row per fixed controller and scenario).
+pub const BASELINES_CSV: &str = "baselines.csv";
+
+#[derive(serde::Serialize)]
+struct BaselineRow<'a> {
+    scenario: &'a str,
+    controller: &'static str,
+    step_size_m: f64,
+    rl_range_m: f64,
+    cw_limit_rad: f64,
+    ccw_limit_rad: f64,
+    group_fitness_mean: f64,
+    group_fitness_sem: f64,
+    individual_fitness_mean: f64,
+    individual_fitness_sem: f64,
+}
+
+fn baselines_csv(baselines: &[ScenarioBaselines]) -> Result<Vec<u8>> {
+    let rows = baselines.iter().flat_map(|b| {
+        let named = [
+            (
+                "initial population (first swarm's robot 0 shown)",
+                &b.initial_population,
+            ),
+            ("best fixed for group fitness", &b.best_group),
+            ("best fixed for individual fitness", &b.best_individual),
+        ];
+        named
+            .into_iter()
+            .chain(b.random_walks.iter().map(|r| ("random walk", r)))
+            .map(|(controller, r)| BaselineRow {
+                scenario: &b.scenario,
+                controller,
+                step_size_m: r.params.step_size_m,
+                rl_range_m: r.params.rl_range_m,
+                cw_limit_rad: r.params.cw_limit_rad,
+                ccw_limit_rad: r.params.ccw_limit_rad,
+                group_fitness_mean: r.group.mean,
+                group_fitness_sem: r.group.sem,
+                individual_fitness_mean: r.individual.mean,
+                individual_fitness_sem: r.individual.sem,
+            })
+            .collect::<Vec<_>>()
+    });
+    csv_bytes(rows)
+}
+
 /// Write all analyses of a complete grid into `dir`.
 pub fn write_outputs(
     dir: &Path,
@@ -97,8 +145,12 @@ pub fn write_outputs(
     records: &[(Job, RunRecord)],
     agg: &Aggregate,
     curve: Evaluations,
+    baselines: &[ScenarioBaselines],
 ) -> Result<()> {
     write_atomic(&dir.join("runs.csv"), &raw_csv(records)?)?;
+    if !baselines.is_empty() {
+        write_atomic(&dir.join(BASELINES_CSV), &baselines_csv(baselines)?)?;
+    }
     let best = records.iter().map(|(_, r)| {
         let b = &r.best_found;
         BestFoundRow {
@@ -127,7 +179,7 @@ pub fn write_outputs(
         &csv_bytes(&agg.significance)?,
     )?;
     draw_figures(dir, spec, agg, curve)?;
-    let mut md = report::render(spec, agg, curve);
+    let mut md = report::render(spec, agg, curve, baselines);
     let _ = writeln!(md);
     write_atomic(&dir.join("REPORT.md"), md.as_bytes())?;
     Ok(())

@@ -8,6 +8,7 @@ use epuck_interfaces::paper;
 use super::aggregate::{Aggregate, CurveRow, Evaluations, FinalRow, SignificanceRow};
 use super::paper_figures::figure_list;
 use crate::reproduction::grid::GridSpec;
+use crate::study::baselines::{FixedResult, POPULATIONS, ScenarioBaselines};
 
 fn pct(from: f64, to: f64) -> f64 {
     100.0 * (to - from) / from
@@ -108,7 +109,140 @@ fn sig<'a>(
 }
 
 /// Render the report for a complete grid.
-pub fn render(spec: &GridSpec, agg: &Aggregate, curve: Evaluations) -> String {
+/// The baselines section of one scenario (issue #9 part 5): the adapted swarm beside
+/// controllers that do not adapt, and the answer to "is adaptation better?".
+fn baselines_section(out: &mut String, agg: &Aggregate, name: &str, b: &ScenarioBaselines) {
+    let _ = writeln!(
+        out,
+        "### Baselines: adaptation against fixed controllers
+"
+    );
+    let _ = writeln!(
+        out,
+        "Every baseline ran in the phase of the scenario's last iteration ({} targets of power {}), {} evaluations each, seeds of \
+         its own (`swarm reproduce` stores them in `baselines/`). The best fixed parameters are the optima of a \
+         {}⁴-point landscape ({} evaluations per point, rank correlation of individual and group fitness {}), \
+         re-measured. Group fitness = targets found per evaluation; ± one standard error.\n",
+        b.phase.targets,
+        b.phase.power,
+        b.spec.evaluations,
+        b.spec.levels,
+        b.spec.landscape_evaluations,
+        b.spearman_individual_group
+            .map_or("undefined".to_string(), |r| format!("{r:.3}"))
+    );
+    let _ = writeln!(out, "| controller | group fitness | individual fitness |");
+    let _ = writeln!(out, "| --- | --- | --- |");
+    let cells: Vec<&FinalRow> = agg
+        .final_rows
+        .iter()
+        .filter(|f| f.scenario == name)
+        .collect();
+    for f in &cells {
+        let _ = writeln!(
+            out,
+            "| adapted, final average, {} | {:.2} ± {:.2} | {:.4} ± {:.4} |",
+            f.neighbourhood,
+            f.final_average_group_mean,
+            f.final_average_group_sem,
+            f.final_average_individual_mean,
+            f.final_average_individual_sem
+        );
+    }
+    for f in &cells {
+        let _ = writeln!(
+            out,
+            "| adapted, best found, {} | {:.2} ± {:.2} | {:.4} ± {:.4} |",
+            f.neighbourhood,
+            f.best_found_group_mean,
+            f.best_found_group_sem,
+            f.best_found_individual_mean,
+            f.best_found_individual_sem
+        );
+    }
+    let params = |p: &epuck_search::SearchParams| {
+        format!(
+            "step {:.2} m, `RL_RANGE` {:.2} m, cw {:.2}, ccw {:.2} rad",
+            p.step_size_m, p.rl_range_m, p.cw_limit_rad, p.ccw_limit_rad
+        )
+    };
+    let row = |out: &mut String, label: String, r: &FixedResult| {
+        let _ = writeln!(
+            out,
+            "| {label} | {:.2} ± {:.2} | {:.4} ± {:.4} |",
+            r.group.mean, r.group.sem, r.individual.mean, r.individual.sem
+        );
+    };
+    row(
+        out,
+        format!(
+            "(a) initial random population, not adapted ({} swarms)",
+            POPULATIONS
+        ),
+        &b.initial_population,
+    );
+    row(
+        out,
+        format!(
+            "(b) best fixed for group fitness: {}",
+            params(&b.best_group.params)
+        ),
+        &b.best_group,
+    );
+    row(
+        out,
+        format!(
+            "(b) best fixed for individual fitness: {}",
+            params(&b.best_individual.params)
+        ),
+        &b.best_individual,
+    );
+    for r in &b.random_walks {
+        row(
+            out,
+            format!(
+                "(c) random walk with obstacle avoidance, step {:.2} m",
+                r.params.step_size_m
+            ),
+            r,
+        );
+    }
+    let _ = writeln!(out);
+    let best_cell = cells.iter().max_by(|a, c| {
+        a.final_average_group_mean
+            .total_cmp(&c.final_average_group_mean)
+    });
+    if let (Some(f), Some(walk)) = (best_cell, b.best_random_walk()) {
+        let adapted = f.final_average_group_mean;
+        let fixed = b.best_group.group.mean;
+        let verdict =
+            if adapted > fixed + 2.0 * (f.final_average_group_sem + b.best_group.group.sem) {
+                "better than"
+            } else if adapted + 2.0 * (f.final_average_group_sem + b.best_group.group.sem) < fixed {
+                "worse than"
+            } else {
+                "within two standard errors of"
+            };
+        let _ = writeln!(
+            out,
+            "- Is adaptation better than the best fixed controller? The best adapted swarm ({}, final average \
+             {adapted:.2}) is **{verdict}** the best fixed homogeneous controller ({fixed:.2}): {:+.1} %. Against \
+             the initial random population: {:+.1} %; against the best random walk (step {:.2} m): {:+.1} %.\n",
+            f.neighbourhood,
+            pct(fixed, adapted),
+            pct(b.initial_population.group.mean, adapted),
+            walk.params.step_size_m,
+            pct(walk.group.mean, adapted)
+        );
+    }
+}
+
+pub fn render(
+    spec: &GridSpec,
+    agg: &Aggregate,
+    curve: Evaluations,
+    baselines: &[ScenarioBaselines],
+) -> String {
     let mut out = String::new();
     let b = &spec.base;
     let _ = writeln!(
@@ -321,6 +455,17 @@ pub fn render(spec: &GridSpec, agg: &Aggregate, curve: Evaluations) -> String {
                 order.join(" > "),
                 verdict(order.first() == Some(&"ibest"))
             );
+        }
+
+        match baselines.iter().find(|b| b.scenario == name) {
+            Some(b) => baselines_section(&mut out, agg, name, b),
+            None => {
+                let _ = writeln!(
+                    out,
+                    "### Baselines\n\nNot measured (`--no-baselines`, or not stored yet): rerun `swarm aggregate` \
+                     without `--no-baselines` to add them.\n"
+                );
+            }
         }
 
         let _ = writeln!(out, "### Significance (§4.2)\n");

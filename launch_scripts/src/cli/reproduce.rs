@@ -15,6 +15,7 @@ use crate::analysis::aggregate::{Evaluations, FINAL_WINDOW, aggregate};
 use crate::analysis::files::write_outputs;
 use crate::reproduction::grid::{BestFoundSpec, GridSpec, Job, Shard};
 use crate::reproduction::runs::{GRID_JSON, Progress, RunRecord, load_all, run_grid};
+use crate::study::baselines::{self, BaselinesSpec, ScenarioBaselines};
 
 /// Options of the analysis step, shared by `reproduce` and `aggregate`.
 #[derive(Debug, Args)]
@@ -25,6 +26,14 @@ pub struct AnalysisArgs {
     /// Which evaluations of each iteration the curves show: both, new or pbest.
     #[arg(long, default_value = "both", value_parser = parse_evaluations)]
     curves: Evaluations,
+    /// Do not measure the baselines (fixed controllers: the initial population, the best
+    /// fixed parameters from a landscape, a random walk); stored ones are still reported.
+    #[arg(long)]
+    no_baselines: bool,
+    /// Evaluations of every baseline controller (the landscape that finds the best fixed
+    /// parameters has 6⁴ points × 4 evaluations).
+    #[arg(long, default_value_t = baselines::DEFAULT_EVALUATIONS)]
+    baseline_evaluations: usize,
 }
 
 fn parse_evaluations(s: &str) -> Result<Evaluations, String> {
@@ -111,6 +120,9 @@ pub struct AggregateArgs {
     /// Aggregate even if some runs are missing (the report shows the runs per cell).
     #[arg(long)]
     allow_incomplete: bool,
+    /// No progress bar (while measuring the baselines).
+    #[arg(long)]
+    quiet: bool,
     #[command(flatten)]
     analysis: AnalysisArgs,
 }
@@ -228,7 +240,67 @@ pub fn reproduce(args: &ReproduceArgs) -> Result<()> {
         );
         return Ok(());
     }
-    analyse(&args.out, &spec, &loaded.records, &args.analysis)
+    analyse(
+        &args.out,
+        &spec,
+        &loaded.records,
+        &args.analysis,
+        args.threads,
+        args.quiet,
+    )
+}
+
+/// The baselines of the grid: measured where missing (unless `--no-baselines`), else the
+/// stored ones.
+fn baselines_of(
+    dir: &Path,
+    spec: &GridSpec,
+    analysis: &AnalysisArgs,
+    threads: usize,
+    quiet: bool,
+) -> Result<Vec<ScenarioBaselines>> {
+    let bspec = BaselinesSpec {
+        evaluations: analysis.baseline_evaluations,
+        ..BaselinesSpec::default()
+    };
+    if analysis.no_baselines {
+        return Ok(baselines::load(dir, spec, bspec));
+    }
+    let stored = baselines::load(dir, spec, bspec);
+    if stored.len() == spec.scenarios.len() {
+        return Ok(stored);
+    }
+    let points = (bspec.levels.pow(4) * (spec.scenarios.len() - stored.len())) as u64;
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(points)
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "baselines {elapsed_precise} [{bar:30}] {pos}/{len} landscape points, ETA {eta_precise}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    let started = Instant::now();
+    let found = baselines::ensure(dir, spec, bspec, threads, &STOP, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    match found {
+        Some(b) => {
+            println!(
+                "baselines of {} scenarios in {}/ ({:.1} s)",
+                b.len(),
+                dir.join(baselines::BASELINES_DIR).display(),
+                started.elapsed().as_secs_f64()
+            );
+            Ok(b)
+        }
+        None => {
+            eprintln!("interrupted; rerun the same command to continue");
+            std::process::exit(130);
+        }
+    }
 }
 
 fn analyse(
@@ -236,9 +308,12 @@ fn analyse(
     spec: &GridSpec,
     records: &[(Job, RunRecord)],
     analysis: &AnalysisArgs,
+    threads: usize,
+    quiet: bool,
 ) -> Result<()> {
+    let baselines = baselines_of(dir, spec, analysis, threads, quiet)?;
     let agg = aggregate(spec, records, analysis.final_window);
-    write_outputs(dir, spec, records, &agg, analysis.curves)?;
+    write_outputs(dir, spec, records, &agg, analysis.curves, &baselines)?;
     println!(
         "analysed {} runs: tables, figures/ and REPORT.md in {}",
         records.len(),
@@ -275,5 +350,13 @@ pub fn aggregate_cmd(args: &AggregateArgs) -> Result<()> {
     if loaded.records.is_empty() {
         bail!("no stored runs in {}", args.out.display());
     }
-    analyse(&args.out, &spec, &loaded.records, &args.analysis)
+    install_stop_handler();
+    analyse(
+        &args.out,
+        &spec,
+        &loaded.records,
+        &args.analysis,
+        0,
+        args.quiet,
+    )
 }
