@@ -236,9 +236,12 @@ pub fn ensure(
         let [lo, hi] = walk.param_ranges.step_size_m;
         let mut random_walks = Vec::new();
         for step in [lo, 0.5 * (lo + hi), hi] {
+            // A random walk uses only the step size (`RL_RANGE` and the arc are ignored).
             let params = SearchParams {
                 step_size_m: step,
-                ..summary.best_group.params
+                rl_range_m: 0.0,
+                cw_limit_rad: 0.0,
+                ccw_limit_rad: 0.0,
             };
             random_walks.push(measure(&walk, params, spec.evaluations)?);
         }
