@@ -29,6 +29,7 @@ pub struct EpuckGeometry {
     pub max_wheel_speed_rad_s: f64,
     /// Mounting angle of `ps0`..`ps7`, relative to the heading, counter-clockwise positive
     /// (so `ps0` at −15° is front-right and `ps7` at +15° front-left, as on the real robot).
+    #[serde(deserialize_with = "crate::config::exact::array")]
     pub proximity_angles_rad: ProximityReadings,
     /// Distance of the IR emitters/receivers from the robot's centre.
     pub proximity_mount_radius_m: f64,

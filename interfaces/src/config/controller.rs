@@ -38,6 +38,7 @@ pub struct ControllerConfig {
     pub keep_bearing_on_equal: bool,
     /// Mounting angles of `ps0`..`ps7` (CCW positive). Sensors with `|angle| <= 90°` are the
     /// front/side sensors watched while driving; negative angles are the right side.
+    #[serde(deserialize_with = "super::exact::array")]
     pub proximity_angles_rad: [f64; PROXIMITY_SENSORS],
     /// The controller's open modelling choices. Not part of `[controller]`: they are set
     /// from the experiment's `[model.controller]` ([`super::ExperimentConfig::controller_config`]),

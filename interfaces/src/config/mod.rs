@@ -17,6 +17,7 @@
 #[cfg(feature = "ros")]
 pub mod args;
 pub mod controller;
+pub(crate) mod exact;
 pub mod model;
 pub mod neighbourhood;
 pub mod pso;
@@ -346,5 +347,31 @@ mod tests {
             .to_string();
         assert!(missing.contains("missing.toml") && missing.contains("cannot read"));
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn lists_of_the_wrong_length_are_errors_naming_key_and_length() {
+        for (text, key, expected) in [
+            (
+                "[param_ranges]\nstep_size_m = [0.1, 0.5, 1.0]\n",
+                "step_size_m",
+                2,
+            ),
+            ("[param_ranges]\nrl_range_m = [0.5]\n", "rl_range_m", 2),
+            (
+                "[world.geometry]\nproximity_angles_rad = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]\n",
+                "proximity_angles_rad",
+                8,
+            ),
+            (
+                "[world.proximity]\nresponse = [[0.0, 4095.0, 0.002, 1.0]]\n",
+                "response",
+                3,
+            ),
+        ] {
+            let e = ExperimentConfig::from_toml(text).unwrap_err().to_string();
+            assert!(e.contains(key), "{e}");
+            assert!(e.contains(&format!("exactly {expected} numbers")), "{e}");
+        }
     }
 }

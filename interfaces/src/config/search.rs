@@ -115,9 +115,13 @@ impl SearchParams {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ParamRanges {
+    #[serde(deserialize_with = "super::exact::array")]
     pub step_size_m: [f64; 2],
+    #[serde(deserialize_with = "super::exact::array")]
     pub rl_range_m: [f64; 2],
+    #[serde(deserialize_with = "super::exact::array")]
     pub cw_limit_rad: [f64; 2],
+    #[serde(deserialize_with = "super::exact::array")]
     pub ccw_limit_rad: [f64; 2],
 }
 

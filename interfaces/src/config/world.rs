@@ -140,6 +140,7 @@ pub struct ProximityConfig {
     /// Response table rows `[distance_m, value, relative_noise_std]`, distances increasing.
     /// The last row's distance is the useful range; beyond it the sensor reads the last
     /// value, without noise. Default: the Webots e-puck `lookupTable`.
+    #[serde(deserialize_with = "super::exact::rows")]
     pub response: Vec<[f64; 3]>,
 }
 
