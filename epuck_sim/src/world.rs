@@ -85,6 +85,14 @@ impl World {
         seed: u64,
     ) -> Result<Self, SimError> {
         config.validate()?;
+        let max_targets = epuck_interfaces::config::limits::MAX_TARGETS;
+        if targets > max_targets {
+            return Err(ConfigError::invalid(
+                "scenario.phases.targets",
+                format!("must be at most {max_targets}, got {targets}"),
+            )
+            .into());
+        }
         if !(power.is_finite() && power >= 0.0) {
             return Err(ConfigError::invalid(
                 "scenario.phases.power",

@@ -105,6 +105,14 @@ fn bad_input_is_a_clear_error_not_a_panic() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.toml");
     std::fs::write(&bad, "iterations = \"many\"\n").unwrap();
+    let targets = dir.path().join("targets.toml");
+    std::fs::write(
+        &targets,
+        "scenario = { name = \"x\", phases = [{ from_iteration = 0, targets = 1000000000000, power = 10.0 }] }\n",
+    )
+    .unwrap();
+    let long = dir.path().join("long.toml");
+    std::fs::write(&long, "[param_ranges]\nstep_size_m = [0.1, 0.5, 1.0]\n").unwrap();
     let out = dir.path().join("x");
     let out = out.to_str().unwrap();
     for (args, needle) in [
@@ -129,6 +137,35 @@ fn bad_input_is_a_clear_error_not_a_panic() {
             vec!["adapt", "--config", "/no/such/file.toml", "--out", out],
             "/no/such/file.toml: cannot read",
         ),
+        // Sizes are bounded before anything is allocated (issue #10).
+        (
+            vec!["adapt", "--robots", "18446744073709551615", "--out", out],
+            "world.robots: must be between 1 and 10000, got 18446744073709551615",
+        ),
+        (
+            vec!["adapt", "--iterations", "1000000000000", "--out", out],
+            "iterations: must be between 1 and 100000",
+        ),
+        (
+            vec!["adapt", "--evaluation-s", "1e12", "--out", out],
+            "evaluation_s: must be between one control step (0.064 s) and 86400 s",
+        ),
+        (
+            vec!["adapt", "--config", targets.to_str().unwrap(), "--out", out],
+            "scenario.phases.targets: must be at most 10000, got 1000000000000",
+        ),
+        (
+            vec!["adapt", "--config", long.to_str().unwrap(), "--out", out],
+            "invalid length 3, expected a list of exactly 2 numbers",
+        ),
+        (
+            vec!["reproduce", "--runs", "1000000000000", "--out", out],
+            "runs must be between 1 and 100000",
+        ),
+        (
+            vec!["reproduce", "--iterations", "1000000000000", "--out", out],
+            "iterations: must be between 1 and 100000",
+        ),
     ] {
         let o = swarm(&args);
         let err = String::from_utf8_lossy(&o.stderr);
@@ -139,6 +176,7 @@ fn bad_input_is_a_clear_error_not_a_panic() {
         );
         assert!(err.contains(needle), "{args:?}: {err}");
         assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(!Path::new(out).exists(), "{args:?} left {out}");
     }
 }
 

@@ -46,6 +46,20 @@ use crate::seeds::{Stream, derive};
 /// The master seed when none is given (ours, not the paper's).
 pub const DEFAULT_SEED: u64 = 1;
 
+/// Upper bounds on the sizes a user gives, checked by [`ExperimentConfig::validate`] before
+/// anything is allocated or run: far above any experiment of the paper (50 robots, 10
+/// targets, 100 iterations, 120 s) and below what would exhaust memory or never end.
+pub mod limits {
+    /// `world.robots`: a swarm of this size steps at a few real-time seconds per sim second.
+    pub const MAX_ROBOTS: usize = 10_000;
+    /// Targets in any scenario phase.
+    pub const MAX_TARGETS: usize = 10_000;
+    /// `iterations`: 2 · 10⁵ evaluations, ≈ 1 year of simulated time at 120 s each.
+    pub const MAX_ITERATIONS: usize = 100_000;
+    /// `evaluation_s`: one simulated day per evaluation.
+    pub const MAX_EVALUATION_S: f64 = 86_400.0;
+}
+
 /// A complete, serialisable description of one adaptation run (also written into every
 /// run's `summary.json` and `config.toml`, so a run can be repeated from its own output).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -230,20 +244,29 @@ impl ExperimentConfig {
                 ),
             ));
         }
-        if self.iterations == 0 {
-            return Err(ConfigError::invalid("iterations", "must be at least 1"));
-        }
-        if !(self.evaluation_s.is_finite() && self.evaluation_s >= self.world.control_step_s) {
+        if !(1..=limits::MAX_ITERATIONS).contains(&self.iterations) {
             return Err(ConfigError::invalid(
-                "evaluation_s",
+                "iterations",
                 format!(
-                    "must be finite and at least one control step ({} s), got {}",
-                    self.world.control_step_s, self.evaluation_s
+                    "must be between 1 and {}, got {}",
+                    limits::MAX_ITERATIONS,
+                    self.iterations
                 ),
             ));
         }
-        if self.world.robots == 0 {
-            return Err(ConfigError::invalid("world.robots", "must be at least 1"));
+        if !(self.evaluation_s.is_finite()
+            && self.evaluation_s >= self.world.control_step_s
+            && self.evaluation_s <= limits::MAX_EVALUATION_S)
+        {
+            return Err(ConfigError::invalid(
+                "evaluation_s",
+                format!(
+                    "must be between one control step ({} s) and {} s, got {}",
+                    self.world.control_step_s,
+                    limits::MAX_EVALUATION_S,
+                    self.evaluation_s
+                ),
+            ));
         }
         Ok(())
     }
@@ -318,7 +341,7 @@ mod tests {
                 "[scenario]\nname = \"x\"\nphases = []\ncolour = 1",
                 "unknown field `colour`",
             ),
-            ("iterations = 0", "iterations: must be at least 1"),
+            ("iterations = 0", "iterations: must be between 1 and 100000"),
             ("evaluation_s = nan", "evaluation_s"),
             ("neighbourhood = \"ring:x\"", "ring:x"),
             ("[pso]\ndimensions = 3", "pso.dimensions"),

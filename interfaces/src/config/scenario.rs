@@ -101,6 +101,13 @@ impl Scenario {
                 "phases must start at increasing iterations",
             ));
         }
+        let max = super::limits::MAX_TARGETS;
+        if let Some(p) = self.phases.iter().find(|p| p.targets > max) {
+            return Err(ConfigError::invalid(
+                "scenario.phases.targets",
+                format!("must be at most {max}, got {}", p.targets),
+            ));
+        }
         if let Some(p) = self
             .phases
             .iter()

@@ -233,6 +233,13 @@ impl Default for ContactConfig {
 impl WorldConfig {
     /// Reject configurations the world cannot run.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        let max = super::limits::MAX_ROBOTS;
+        if !(1..=max).contains(&self.robots) {
+            return Err(ConfigError::invalid(
+                "world.robots",
+                format!("must be between 1 and {max}, got {}", self.robots),
+            ));
+        }
         positive("world.arena.width_m", self.arena.width_m)?;
         positive("world.arena.height_m", self.arena.height_m)?;
         positive("world.control_step_s", self.control_step_s)?;

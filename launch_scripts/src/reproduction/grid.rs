@@ -79,6 +79,9 @@ pub struct Job {
     pub run: usize,
 }
 
+/// Runs per cell at most (checked before the grid's jobs are listed).
+pub const MAX_RUNS: usize = 100_000;
+
 /// FNV-1a, for stable seeds and digests (the std hasher may change between releases).
 pub fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
@@ -88,8 +91,8 @@ pub fn fnv1a(bytes: &[u8]) -> u64 {
 
 impl GridSpec {
     pub fn validate(&self) -> Result<()> {
-        if self.runs == 0 {
-            bail!("runs must be at least 1");
+        if !(1..=MAX_RUNS).contains(&self.runs) {
+            bail!("runs must be between 1 and {MAX_RUNS}, got {}", self.runs);
         }
         if self.scenarios.is_empty() || self.neighbourhoods.is_empty() {
             bail!("the grid needs at least one scenario and one neighbourhood");
