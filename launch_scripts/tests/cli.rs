@@ -111,6 +111,12 @@ fn bad_input_is_a_clear_error_not_a_panic() {
         "scenario = { name = \"x\", phases = [{ from_iteration = 0, targets = 1000000000000, power = 10.0 }] }\n",
     )
     .unwrap();
+    let escape = dir.path().join("escape.toml");
+    std::fs::write(
+        &escape,
+        "scenario = { name = \"../../x\", phases = [{ from_iteration = 0, targets = 3, power = 10.0 }] }\n",
+    )
+    .unwrap();
     let long = dir.path().join("long.toml");
     std::fs::write(&long, "[param_ranges]\nstep_size_m = [0.1, 0.5, 1.0]\n").unwrap();
     let out = dir.path().join("x");
@@ -157,6 +163,10 @@ fn bad_input_is_a_clear_error_not_a_panic() {
         (
             vec!["adapt", "--config", long.to_str().unwrap(), "--out", out],
             "invalid length 3, expected a list of exactly 2 numbers",
+        ),
+        (
+            vec!["adapt", "--config", escape.to_str().unwrap(), "--out", out],
+            "scenario.name: \"../../x\": use letters, digits",
         ),
         (
             vec!["reproduce", "--runs", "1000000000000", "--out", out],
@@ -573,4 +583,57 @@ fn sensitivity_tiny_end_to_end_threads_shards_and_resume() {
     ]);
     let e = String::from_utf8_lossy(&o.stderr).to_string();
     assert!(!o.status.success() && e.contains("colour"), "{e}");
+}
+
+/// `swarm adapt` stopped by SIGINT finishes the iteration in progress, says so in
+/// summary.json and exits with 130; the iterations done are complete rows.
+#[test]
+fn adapt_stopped_by_a_signal_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_swarm"))
+        .args([
+            "adapt",
+            "--robots",
+            "8",
+            "--iterations",
+            "100000",
+            "--evaluation-s",
+            "2",
+        ])
+        .args(["--quiet", "--out", out.to_str().unwrap()])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let csv = out.join("iterations.csv");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while std::fs::read_to_string(&csv).map_or(true, |t| t.lines().count() < 3) {
+        assert!(std::time::Instant::now() < deadline, "no iteration written");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let done = summary["completed_iterations"].as_u64().unwrap();
+    let error = summary["error"].as_str().unwrap();
+    assert!(
+        error.contains(&format!(
+            "interrupted by a signal after {done} of 100000 iterations"
+        )),
+        "{error}"
+    );
+    assert_eq!(summary["complete"], false);
+    let rows = std::fs::read_to_string(&csv).unwrap().lines().count() as u64;
+    assert_eq!(rows, done + 1, "header + one row per completed iteration");
 }

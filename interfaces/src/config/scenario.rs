@@ -79,6 +79,18 @@ impl Scenario {
     }
 
     pub fn validate(&self) -> Result<(), ConfigError> {
+        // The name becomes part of output paths (`runs/adapt-<scenario>-…`, a grid's cells).
+        if self.name.is_empty()
+            || !self
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        {
+            return Err(ConfigError::invalid(
+                "scenario.name",
+                format!("{:?}: use letters, digits, '-' and '_' only", self.name),
+            ));
+        }
         let Some(first) = self.phases.first() else {
             return Err(ConfigError::invalid(
                 "scenario.phases",

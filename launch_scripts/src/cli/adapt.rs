@@ -1,6 +1,7 @@
 //! `swarm adapt`: one complete adaptation in process.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
@@ -44,16 +45,38 @@ impl AdaptArgs {
     }
 }
 
+static STOP: AtomicBool = AtomicBool::new(false);
+
 pub fn adapt(args: &AdaptArgs) -> Result<()> {
     let config = args.configuration()?;
     let out = args.out_dir("adapt", &config);
     let mut recorder = RunRecorder::create(&out, &config, args.force)?;
+    // Ctrl-C or SIGTERM: stop after the iteration in progress and say so in summary.json
+    // (a second signal exits at once).
+    epuck_interfaces::dds::on_interrupt("swarm adapt", || STOP.store(true, Ordering::SeqCst));
     let started = Instant::now();
     let mut adaptation = Adaptation::new(config.clone())?;
     let bar = crate::experiment::iterations_bar(config.iterations, args.quiet);
     let mut summary = Summary::started(format!("swarm {}", env!("CARGO_PKG_VERSION")), &config);
     let mut last_row = None;
     while !adaptation.is_done() {
+        if STOP.load(Ordering::SeqCst) {
+            bar.abandon();
+            summary.error = Some(format!(
+                "interrupted by a signal after {} of {} iterations",
+                adaptation.iteration(),
+                config.iterations
+            ));
+            summary.wall_time_s = started.elapsed().as_secs_f64();
+            recorder.write_summary(&summary)?;
+            eprintln!(
+                "interrupted after {} iterations; they are in {}",
+                adaptation.iteration(),
+                out.display()
+            );
+            // 128 + SIGINT, as shells report an interrupted command.
+            std::process::exit(130);
+        }
         let outcome = match adaptation.run_iteration() {
             Ok(o) => o,
             Err(e) => {

@@ -123,18 +123,25 @@ impl Summary {
     }
 }
 
-/// Writes `path` atomically: a temporary file in the same directory, fsync, rename.
+/// Writes `path` atomically: a temporary file in the same directory, fsync, rename. On any
+/// error (a full disk, a read-only directory) the temporary file is removed, `path` is left
+/// as it was, and the error names `path`.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let dir = path.parent().unwrap_or(Path::new("."));
     let name = path
         .file_name()
         .with_context(|| format!("{} is not a file path", path.display()))?;
     let tmp = dir.join(format!(".{}.tmp", name.to_string_lossy()));
-    let mut f = File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
-    f.write_all(bytes)?;
-    f.sync_all()?;
-    fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
-    Ok(())
+    let written = (|| -> std::io::Result<()> {
+        let mut f = File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        fs::rename(&tmp, path)
+    })();
+    written.map_err(|e| {
+        let _ = fs::remove_file(&tmp);
+        anyhow::Error::new(e).context(format!("writing {}", path.display()))
+    })
 }
 
 /// The files of one run directory.
@@ -183,5 +190,32 @@ impl RunRecorder {
     pub fn write_summary(&self, summary: &Summary) -> Result<()> {
         let json = serde_json::to_vec_pretty(summary)?;
         write_atomic(&self.dir.join(Self::SUMMARY_JSON), &json)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_failed_atomic_write_names_the_file_and_leaves_no_temporary() {
+        let dir = tempfile::tempdir().unwrap();
+        // The target is a non-empty directory: the temporary is written, the rename fails.
+        let target = dir.path().join("summary.json");
+        fs::create_dir(&target).unwrap();
+        fs::write(target.join("keep"), b"x").unwrap();
+        let e = write_atomic(&target, b"{}").unwrap_err();
+        assert!(
+            format!("{e:#}").contains(&format!("writing {}", target.display())),
+            "{e:#}"
+        );
+        let left: Vec<_> = fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(left, ["summary.json"], "{left:?}");
+        // A directory that does not exist: named too.
+        let e = write_atomic(&dir.path().join("no/such/x.json"), b"{}").unwrap_err();
+        assert!(format!("{e:#}").contains("no/such/x.json"), "{e:#}");
     }
 }

@@ -104,17 +104,7 @@ impl GridSpec {
             bail!("scenario names must be unique");
         }
         for s in &self.scenarios {
-            if s.name.is_empty()
-                || !s
-                    .name
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
-            {
-                bail!(
-                    "scenario name {:?}: use letters, digits, '-' and '_' only",
-                    s.name
-                );
-            }
+            s.validate()?;
         }
         let mut n = self.neighbourhoods.clone();
         n.sort_by_key(|n| n.to_string());
