@@ -591,7 +591,7 @@ fn sensitivity_tiny_end_to_end_threads_shards_and_resume() {
 fn adapt_stopped_by_a_signal_says_so() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_swarm"))
+    let child = Command::new(env!("CARGO_BIN_EXE_swarm"))
         .args([
             "adapt",
             "--robots",
