@@ -155,8 +155,20 @@ impl RunRecorder {
     pub const SUMMARY_JSON: &'static str = "summary.json";
     pub const CONFIG_TOML: &'static str = "config.toml";
 
+    /// What a run leaves in its directory (`swarm adapt`'s files and `swarm launch`'s
+    /// `launch.json` and `logs/`): removed before a run is overwritten, so no file of the
+    /// old run survives beside the new one. Nothing else in the directory is touched.
+    pub const RUN_FILES: [&'static str; 5] = [
+        Self::ITERATIONS_CSV,
+        Self::SUMMARY_JSON,
+        Self::CONFIG_TOML,
+        "launch.json",
+        "logs",
+    ];
+
     /// Create `dir` (and parents) and start a run there. Refuses a directory that already
-    /// holds a run unless `overwrite`.
+    /// holds a run unless `overwrite`, which first removes the old run's
+    /// [`RUN_FILES`](Self::RUN_FILES).
     pub fn create(dir: &Path, config: &ExperimentConfig, overwrite: bool) -> Result<Self> {
         let csv_path = dir.join(Self::ITERATIONS_CSV);
         if !overwrite && (csv_path.exists() || dir.join(Self::SUMMARY_JSON).exists()) {
@@ -164,6 +176,23 @@ impl RunRecorder {
                 "{} already holds a run; choose another --out or pass --force to overwrite it",
                 dir.display()
             );
+        }
+        if overwrite {
+            for name in Self::RUN_FILES {
+                let path = dir.join(name);
+                let removed = if path.is_dir() {
+                    fs::remove_dir_all(&path)
+                } else {
+                    fs::remove_file(&path)
+                };
+                match removed {
+                    Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                        return Err(anyhow::Error::new(e)
+                            .context(format!("removing the old run's {}", path.display())));
+                    }
+                    _ => {}
+                }
+            }
         }
         fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         write_atomic(&dir.join(Self::CONFIG_TOML), config.to_toml().as_bytes())?;
@@ -196,6 +225,27 @@ impl RunRecorder {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn force_removes_every_file_of_the_old_run_and_nothing_else() {
+        let dir = tempfile::tempdir().unwrap();
+        let run = dir.path();
+        for f in ["iterations.csv", "summary.json", "launch.json", "notes.txt"] {
+            fs::write(run.join(f), b"old").unwrap();
+        }
+        fs::create_dir(run.join("logs")).unwrap();
+        fs::write(run.join("logs/robot_0.log"), b"old").unwrap();
+        let config = ExperimentConfig::default();
+        assert!(RunRecorder::create(run, &config, false).is_err());
+        RunRecorder::create(run, &config, true).unwrap();
+        let mut left: Vec<_> = fs::read_dir(run)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        left.sort();
+        assert_eq!(left, ["config.toml", "iterations.csv", "notes.txt"]);
+        assert_eq!(fs::read_to_string(run.join("iterations.csv")).unwrap(), "");
+    }
 
     #[test]
     fn a_failed_atomic_write_names_the_file_and_leaves_no_temporary() {
