@@ -240,3 +240,69 @@ fn a_launch_with_a_process_per_robot_completes() {
         assert!(log.contains("\"samples\""), "robot {i}: {log}");
     }
 }
+
+/// Whether process `pid` is gone (or a zombie waiting for its reaper).
+fn gone(pid: u32) -> bool {
+    std::fs::read_to_string(format!("/proc/{pid}/stat")).map_or(true, |stat| {
+        stat.rsplit_once(')')
+            .is_some_and(|(_, rest)| rest.trim_start().starts_with('Z'))
+    })
+}
+
+/// The processes whose parent is `pid`.
+fn children_of(pid: u32) -> Vec<u32> {
+    std::fs::read_dir("/proc")
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().to_str()?.parse::<u32>().ok())
+        .filter(|&p| {
+            std::fs::read_to_string(format!("/proc/{p}/stat")).is_ok_and(|stat| {
+                stat.rsplit_once(')').and_then(|(_, rest)| {
+                    rest.split_whitespace()
+                        .nth(1)
+                        .map(|ppid| ppid == pid.to_string())
+                }) == Some(true)
+            })
+        })
+        .collect()
+}
+
+/// `kill -9` of a per-robot launcher leaves no robot process behind (issue #10).
+#[test]
+fn robot_processes_die_with_a_killed_launcher() {
+    require_private_netns();
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let mut launcher = Command::new(env!("CARGO_BIN_EXE_swarm"))
+        .args(["launch", "--processes", "per-robot", "--robots", "3"])
+        .args(["--iterations", "1000", "--evaluation-s", "60", "--quiet"])
+        .arg("--out")
+        .arg(&out)
+        .env("ROS_DOMAIN_ID", "37")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + Duration::from_secs(60);
+    let robots = loop {
+        let c = children_of(launcher.id());
+        if c.len() >= 3 {
+            break c;
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "robots not started: {c:?}"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    launcher.kill().unwrap(); // SIGKILL
+    launcher.wait().unwrap();
+    let deadline = std::time::Instant::now() + Duration::from_secs(10);
+    while !robots.iter().all(|&p| gone(p)) {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "robot processes outlived the launcher: {:?}",
+            robots.iter().filter(|&&p| !gone(p)).collect::<Vec<_>>()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}

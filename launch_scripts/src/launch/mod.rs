@@ -454,12 +454,35 @@ fn spawn_robot(
     if !robot.pinned {
         command.arg("--no-pinning");
     }
+    die_with_parent(&mut command);
     command
         .stdin(Stdio::null())
         .stdout(file)
         .stderr(err)
         .spawn()
         .with_context(|| format!("starting robot {i}'s process"))
+}
+
+/// The child gets SIGKILL when the launcher dies, however it dies (`kill -9` included):
+/// no robot process outlives its launcher. Linux `PR_SET_PDEATHSIG`; the launcher spawns
+/// from its main thread, whose exit is the process's. If the launcher is already gone
+/// when the child starts, the child exits at once.
+fn die_with_parent(command: &mut Command) {
+    use std::os::unix::process::CommandExt;
+    let parent = std::process::id();
+    // SAFETY: the closure runs between fork and exec and calls only async-signal-safe
+    // functions (prctl, getppid, _exit).
+    unsafe {
+        command.pre_exec(move || {
+            if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            if libc::getppid() as u32 != parent {
+                libc::_exit(1);
+            }
+            Ok(())
+        });
+    }
 }
 
 /// SIGTERM, then wait up to 5 s, then SIGKILL.
