@@ -24,10 +24,40 @@ pub struct ParticleState {
 }
 
 impl ParticleState {
+    /// What an honest robot can broadcast, checked by every receiver (the adapters and the
+    /// launcher's monitor) before folding a state in: `dimensions` finite components, a
+    /// fitness in [0, 1] (a mean intensity over the sensor's cap) and at least one
+    /// evaluation. The error says what is wrong.
+    pub fn check(&self, dimensions: usize) -> Result<(), String> {
+        if self.personal_best.len() != dimensions {
+            return Err(format!(
+                "personal best has {} values, expected {dimensions}",
+                self.personal_best.len()
+            ));
+        }
+        if !self.personal_best.iter().all(|x| x.is_finite()) {
+            return Err("personal best is not finite".into());
+        }
+        check_unit_fitness("personal_best_fitness", self.personal_best_fitness)?;
+        if self.personal_best_evaluations == 0 {
+            return Err("personal_best_evaluations is 0".into());
+        }
+        Ok(())
+    }
+
     /// `true` if this state can take part in the neighbourhood-best choice:
     /// it has been evaluated at least once and its fitness is finite.
     pub fn is_usable(&self) -> bool {
         self.personal_best_evaluations > 0 && self.personal_best_fitness.is_finite()
+    }
+}
+
+/// A fitness value as a robot measures it: finite and in [0, 1].
+pub fn check_unit_fitness(name: &str, f: f64) -> Result<(), String> {
+    if f.is_finite() && (0.0..=1.0).contains(&f) {
+        Ok(())
+    } else {
+        Err(format!("{name} = {f} is outside [0, 1]"))
     }
 }
 

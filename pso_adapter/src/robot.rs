@@ -128,7 +128,7 @@ pub enum Rejected {
     #[error("message for iteration {got}, this robot is at iteration {current}")]
     WrongIteration { got: u64, current: u64 },
     #[error("invalid particle state: {0}")]
-    Invalid(PsoError),
+    Invalid(String),
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -310,16 +310,9 @@ impl<R: Rng> RobotAdapter<R> {
                 current: self.iteration,
             });
         }
-        let s = &msg.state;
-        if s.personal_best.len() != self.particle.dimensions() {
-            return Err(Rejected::Invalid(PsoError::DimensionMismatch {
-                expected: self.particle.dimensions(),
-                actual: s.personal_best.len(),
-            }));
-        }
-        if !s.personal_best.iter().all(|x| x.is_finite()) || !s.personal_best_fitness.is_finite() {
-            return Err(Rejected::Invalid(PsoError::NonFiniteVector));
-        }
+        msg.state
+            .check(self.particle.dimensions())
+            .map_err(Rejected::Invalid)?;
         self.received
             .entry(msg.iteration)
             .or_default()

@@ -304,6 +304,18 @@ fn bad_neighbour_messages_are_rejected_without_change() {
         a.on_neighbour(0.0, inf),
         Err(Rejected::Invalid(_))
     ));
+    // Out of what a robot can measure (issue #10): a forged 1e30 would win every
+    // neighbourhood-best choice.
+    for forge in [
+        |m: &mut ParticleMessage| m.state.personal_best_fitness = 1e30,
+        |m: &mut ParticleMessage| m.state.personal_best_fitness = -0.5,
+        |m: &mut ParticleMessage| m.state.personal_best_evaluations = 0,
+    ] {
+        let mut m = broadcast_like(1, 0);
+        forge(&mut m);
+        let e = a.on_neighbour(0.0, m).unwrap_err();
+        assert!(matches!(e, Rejected::Invalid(_)), "{e}");
+    }
     // NaN time and NaN samples do not crash or end an evaluation.
     assert!(a.on_sample(f64::NAN, 10.0).is_empty());
     assert!(a.on_sample(0.1, f64::NAN).is_empty());

@@ -98,6 +98,9 @@ pub struct LaunchReport {
     pub simulator: Option<epuck_sim::node::Summary>,
     pub nodes_total: Option<NodeTotals>,
     pub ignored_monitor_messages: u64,
+    /// The ignored messages by kind (`undecodable` and the monitor's
+    /// [`Ignored::kind`](monitor::Ignored::kind)s).
+    pub ignored_by_kind: std::collections::BTreeMap<&'static str, u64>,
 }
 
 /// Run one launch of `config`. Returns the report; the run's files are in `options.out`.
@@ -281,7 +284,8 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
         interrupted: monitor.interrupted,
         simulator: sim_summary,
         nodes_total: (options.processes == Processes::One).then_some(totals),
-        ignored_monitor_messages: monitor.ignored,
+        ignored_monitor_messages: monitor.ignored.values().sum(),
+        ignored_by_kind: monitor.ignored,
     };
     crate::experiment::record::write_atomic(
         &options.out.join("launch.json"),
@@ -301,7 +305,7 @@ type SimThread = std::thread::JoinHandle<Result<epuck_sim::node::Summary, shared
 struct Watched {
     completed: u64,
     interrupted: bool,
-    ignored: u64,
+    ignored: std::collections::BTreeMap<&'static str, u64>,
 }
 
 /// The launcher's node: progress and records until every iteration is in, the simulator
@@ -335,7 +339,7 @@ async fn watch_run(
     let mut status_stream = Box::pin(status.async_stream());
     let mut state_stream = Box::pin(states.async_stream());
     let mut monitor = Monitor::new(config.clone());
-    let mut ignored = 0u64;
+    let mut ignored = std::collections::BTreeMap::<&'static str, u64>::new();
     let mut sim_done_at: Option<Instant> = None;
     let mut tick = tokio::time::interval(Duration::from_millis(100));
     let total = config.iterations as u64;
@@ -343,19 +347,19 @@ async fn watch_run(
         tokio::select! {
             item = status_stream.next() => match item {
                 Some(Ok((s, _))) => monitor.on_status(&s),
-                Some(Err(_)) => ignored += 1,
+                Some(Err(_)) => *ignored.entry("undecodable").or_default() += 1,
                 None => break,
             },
             item = state_stream.next() => match item {
                 Some(Ok((m, _))) => {
                     if let Err(e) = monitor.on_state(&m) {
-                        ignored += 1;
-                        if ignored <= 10 {
+                        *ignored.entry(e.kind()).or_default() += 1;
+                        if ignored.values().sum::<u64>() <= 10 {
                             println_above(bar, format!("swarm launch: particle state ignored: {e}"));
                         }
                     }
                 }
-                Some(Err(_)) => ignored += 1,
+                Some(Err(_)) => *ignored.entry("undecodable").or_default() += 1,
                 None => break,
             },
             _ = tick.tick() => {

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 
 use epuck_interfaces::msg::epuck::{ParticleState, SwarmStatus};
 use epuck_search::SearchParams;
-use pso_adapter::EvaluationKind;
+use pso_adapter::{EvaluationKind, check_unit_fitness};
 
 use crate::experiment::{Evaluation, ExperimentConfig, IterationOutcome};
 
@@ -24,6 +24,41 @@ pub enum Ignored {
     Duplicate { robot: u32, iteration: u64 },
     #[error("robot {robot}'s evaluated position cannot be scaled: {reason}")]
     BadPosition { robot: u32, reason: String },
+    #[error("robot {robot}'s state for iteration {iteration} is invalid: {reason}")]
+    Invalid {
+        robot: u32,
+        iteration: u64,
+        reason: String,
+    },
+}
+
+impl Ignored {
+    /// The kind, as `launch.json` counts it.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::UnknownRobot(_) => "unknown_robot",
+            Self::OutOfRun(_) => "out_of_run",
+            Self::Duplicate { .. } => "duplicate",
+            Self::BadPosition { .. } => "bad_position",
+            Self::Invalid { .. } => "invalid_state",
+        }
+    }
+}
+
+/// The adapters' check ([`pso_adapter::ParticleState::check`]) and the two fitness
+/// values only the monitor records.
+fn check_state(m: &ParticleState, dimensions: usize) -> Result<(), String> {
+    pso_adapter::ParticleState {
+        personal_best: m.personal_best.clone(),
+        personal_best_fitness: m.personal_best_fitness,
+        personal_best_evaluations: m.personal_best_evaluations,
+    }
+    .check(dimensions)?;
+    check_unit_fitness(
+        "personal_best_evaluation_fitness",
+        m.personal_best_evaluation_fitness,
+    )?;
+    check_unit_fitness("position_fitness", m.position_fitness)
 }
 
 /// Collects one run.
@@ -82,6 +117,15 @@ impl Monitor {
             return Err(Ignored::BadPosition {
                 robot: m.robot_id,
                 reason: e.to_string(),
+            });
+        }
+        // Checked before the duplicate test: a forged invalid state must not take the
+        // place of the robot's real one.
+        if let Err(reason) = check_state(m, self.config.pso.dimensions) {
+            return Err(Ignored::Invalid {
+                robot: m.robot_id,
+                iteration: m.iteration,
+                reason,
             });
         }
         let states = self.states.entry(m.iteration).or_default();
@@ -250,6 +294,36 @@ mod tests {
         assert_eq!(m.on_state(&state(0, 0, 0.3)), Err(Ignored::OutOfRun(0)));
         assert_eq!(m.on_state(&state(0, 2, 0.3)), Err(Ignored::OutOfRun(2)));
         assert_eq!(m.on_state(&state(5, 1, 0.3)), Err(Ignored::UnknownRobot(5)));
+    }
+
+    #[test]
+    fn forged_invalid_states_are_refused_and_do_not_displace_the_real_one() {
+        let mut m = Monitor::new(config());
+        let forged = |f: &dyn Fn(&mut ParticleState)| {
+            let mut s = state(1, 0, 0.4);
+            f(&mut s);
+            s
+        };
+        for bad in [
+            forged(&|s| s.personal_best_fitness = f64::NAN),
+            forged(&|s| s.personal_best_fitness = 1e30),
+            forged(&|s| s.position_fitness = -0.1),
+            forged(&|s| s.personal_best_evaluation_fitness = f64::INFINITY),
+            forged(&|s| s.personal_best = vec![0.5; 3]),
+            forged(&|s| s.personal_best[2] = f64::NAN),
+            forged(&|s| s.personal_best_evaluations = 0),
+        ] {
+            let e = m.on_state(&bad).unwrap_err();
+            assert_eq!(e.kind(), "invalid_state", "{e}");
+        }
+        // The real state is still accepted: none of the forged ones took its place.
+        m.on_state(&state(1, 0, 0.4)).unwrap();
+        m.on_state(&state(0, 0, 0.3)).unwrap();
+        assert_eq!(m.states_for_next(), 2);
+        assert_eq!(
+            m.on_state(&state(1, 0, 0.4)).unwrap_err().kind(),
+            "duplicate"
+        );
     }
 
     #[test]
