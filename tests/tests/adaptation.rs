@@ -114,15 +114,16 @@ fn evaluation_order_and_first_iteration_rule() {
             .collect()
     };
     config.pso.first_iteration = FirstIteration::MeanOfTwo;
+    let personal_bests = |a: &Adaptation| -> Vec<f64> {
+        a.swarm()
+            .particles()
+            .iter()
+            .map(|p| p.personal_best_fitness())
+            .collect()
+    };
     let mut a = Adaptation::new(config).unwrap();
     let o = a.run_iteration().unwrap();
-    let fitness: Vec<f64> = a
-        .swarm()
-        .particles()
-        .iter()
-        .map(|p| p.personal_best_fitness())
-        .collect();
-    assert_eq!(fitness, best(&o, true));
+    assert_eq!(personal_bests(&a), best(&o, true));
     assert!(
         a.swarm()
             .particles()
@@ -135,11 +136,5 @@ fn evaluation_order_and_first_iteration_rule() {
     })
     .unwrap();
     let o = b.run_iteration().unwrap();
-    let fitness: Vec<f64> = b
-        .swarm()
-        .particles()
-        .iter()
-        .map(|p| p.personal_best_fitness())
-        .collect();
-    assert_eq!(fitness, best(&o, false));
+    assert_eq!(personal_bests(&b), best(&o, false));
 }
