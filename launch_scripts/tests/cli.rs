@@ -637,3 +637,46 @@ fn adapt_stopped_by_a_signal_says_so() {
     let rows = std::fs::read_to_string(&csv).unwrap().lines().count() as u64;
     assert_eq!(rows, done + 1, "header + one row per completed iteration");
 }
+
+/// With stderr not a terminal (a batch job's log), `swarm reproduce` writes plain progress
+/// lines instead of a bar: at the start, every 30 s, and at the end (issue #10).
+#[test]
+fn reproduce_logs_plain_progress_lines_when_stderr_is_not_a_terminal() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("grid");
+    let o = swarm(&[
+        "reproduce",
+        "--runs",
+        "2",
+        "--robots",
+        "4",
+        "--iterations",
+        "2",
+        "--evaluation-s",
+        "4",
+        "--scenarios",
+        "static",
+        "--neighbourhoods",
+        "ibest",
+        "--no-baselines",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| l.starts_with("progress: "))
+        .collect();
+    assert_eq!(lines.len(), 2, "{err}");
+    assert!(
+        lines[0].starts_with("progress: 0/2 runs done and stored, 0/"),
+        "{err}"
+    );
+    assert!(
+        lines[1].starts_with("progress: 2/2 runs done and stored"),
+        "{err}"
+    );
+    assert!(lines[1].contains("evaluations/s, ETA 0:00:00"), "{err}");
+    assert!(!err.contains('\r'), "no bar drawn: {err:?}");
+}

@@ -1,9 +1,10 @@
 //! `swarm reproduce` and `swarm aggregate`.
 
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::time::Instant;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
@@ -127,17 +128,28 @@ pub struct AggregateArgs {
     analysis: AnalysisArgs,
 }
 
+/// How often a plain progress line is written when stderr is not a terminal (a batch
+/// job's log, a redirect): often enough to show the job lives, rarely enough to read.
+const LOG_INTERVAL: Duration = Duration::from_secs(30);
+
 /// The progress bar: evaluations done of those pending, runs done, evaluations per second.
+/// When stderr is not a terminal the bar is not drawn; a plain line is written every
+/// [`LOG_INTERVAL`] instead.
 struct Bar {
     bar: ProgressBar,
     runs_total: AtomicUsize,
     runs_done: AtomicUsize,
     started: Mutex<Instant>,
+    /// `Some(last line written)` when writing plain lines.
+    log: Option<Mutex<Instant>>,
+    evaluations_total: AtomicU64,
+    evaluations_done: AtomicU64,
 }
 
 impl Bar {
     fn new(quiet: bool) -> Self {
-        let bar = if quiet {
+        let plain = !quiet && !std::io::stderr().is_terminal();
+        let bar = if quiet || plain {
             ProgressBar::hidden()
         } else {
             ProgressBar::new(0)
@@ -154,7 +166,42 @@ impl Bar {
             runs_total: AtomicUsize::new(0),
             runs_done: AtomicUsize::new(0),
             started: Mutex::new(Instant::now()),
+            log: plain.then(|| Mutex::new(Instant::now())),
+            evaluations_total: AtomicU64::new(0),
+            evaluations_done: AtomicU64::new(0),
         }
+    }
+
+    /// The plain progress line, if one is due (or `force`d).
+    fn log_line(&self, force: bool) {
+        let Some(last) = &self.log else { return };
+        let mut last = last.lock().expect("not poisoned");
+        if !force && last.elapsed() < LOG_INTERVAL {
+            return;
+        }
+        *last = Instant::now();
+        let elapsed = self
+            .started
+            .lock()
+            .expect("not poisoned")
+            .elapsed()
+            .as_secs_f64();
+        let (done, total) = (
+            self.evaluations_done.load(Ordering::Relaxed),
+            self.evaluations_total.load(Ordering::Relaxed),
+        );
+        let rate = done as f64 / elapsed.max(1e-9);
+        let eta = if rate > 0.0 {
+            let s = (total.saturating_sub(done) as f64 / rate) as u64;
+            format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
+        } else {
+            "unknown".into()
+        };
+        eprintln!(
+            "progress: {}/{} runs done and stored, {done}/{total} evaluations, {rate:.0} evaluations/s, ETA {eta}",
+            self.runs_done.load(Ordering::Relaxed),
+            self.runs_total.load(Ordering::Relaxed),
+        );
     }
 
     fn message(&self) {
@@ -171,14 +218,20 @@ impl Progress for Bar {
         self.runs_total.store(pending_runs, Ordering::Relaxed);
         *self.started.lock().expect("not poisoned") = Instant::now();
         self.bar.set_length(pending_evaluations);
+        self.evaluations_total
+            .store(pending_evaluations, Ordering::Relaxed);
         self.message();
+        self.log_line(true);
     }
     fn evaluations(&self, n: u64) {
         self.bar.inc(n);
+        self.evaluations_done.fetch_add(n, Ordering::Relaxed);
+        self.log_line(false);
     }
     fn run_done(&self) {
         self.runs_done.fetch_add(1, Ordering::Relaxed);
         self.message();
+        self.log_line(false);
     }
     fn rejected(&self, reason: &str) {
         crate::experiment::println_above(&self.bar, format!("warning: {reason}"));
@@ -206,6 +259,7 @@ pub fn reproduce(args: &ReproduceArgs) -> Result<()> {
     let started = Instant::now();
     let done = run_grid(&args.out, &spec, shard, args.threads, &STOP, &bar)?;
     bar.bar.finish_and_clear();
+    bar.log_line(true);
     let evaluations = done.completed as u64 * spec.evaluations_per_run();
     let wall = started.elapsed().as_secs_f64();
     println!(
