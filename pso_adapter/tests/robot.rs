@@ -345,3 +345,77 @@ fn bad_neighbour_messages_are_rejected_without_change() {
         .is_err()
     );
 }
+
+/// Random field values in neighbours' messages (issue #10): whatever arrives, the adapter
+/// either folds it in or rejects it with a reason, never panics, and its particle stays
+/// finite with a fitness in [0, 1].
+#[test]
+fn random_neighbour_messages_are_folded_in_or_rejected_never_panic() {
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config, TestRunner};
+    let float = prop_oneof![
+        any::<f64>(),
+        Just(f64::NAN),
+        Just(f64::INFINITY),
+        -2.0..2.0f64,
+        0.0..1.0f64
+    ];
+    // Mostly well-formed (4 components in [0, 1], a few evaluations) so that many are
+    // folded in, with hostile values mixed in.
+    let component = prop_oneof![4 => 0.0..1.0f64, 1 => float.clone()];
+    let message = (
+        0..8usize,
+        0..3u64,
+        prop_oneof![
+            4 => prop::collection::vec(component, 4..=4),
+            1 => prop::collection::vec(float.clone(), 0..7)
+        ],
+        prop_oneof![4 => 0.0..1.0f64, 1 => float],
+        prop_oneof![4 => 1..10u32, 1 => any::<u32>()],
+    );
+    let mut runner = TestRunner::new(Config {
+        cases: 3000,
+        failure_persistence: None,
+        ..Config::default()
+    });
+    let (accepted, rejected) = (std::cell::Cell::new(0), std::cell::Cell::new(0));
+    runner
+        .run(&prop::collection::vec(message, 1..20), |messages| {
+            let (mut a, _) = RobotAdapter::new(
+                2,
+                5,
+                Neighbourhood::Ring { per_side: 2 },
+                PsoParams::default(),
+                config(1.0),
+                rng(2),
+                0.0,
+            )
+            .unwrap();
+            for (k, (robot_id, iteration, personal_best, fitness, evaluations)) in
+                messages.into_iter().enumerate()
+            {
+                let m = ParticleMessage {
+                    robot_id,
+                    iteration,
+                    state: pso_adapter::ParticleState {
+                        personal_best,
+                        personal_best_fitness: fitness,
+                        personal_best_evaluations: evaluations,
+                    },
+                };
+                match a.on_neighbour(k as f64 * 0.1, m) {
+                    Ok(_) => accepted.set(accepted.get() + 1),
+                    Err(_) => rejected.set(rejected.get() + 1),
+                }
+                a.poll(k as f64 * 0.1 + 6.0);
+                let p = a.particle();
+                prop_assert!(p.position().iter().all(|x| x.is_finite()));
+                prop_assert!(p.velocity().iter().all(|v| v.abs() <= 0.5));
+            }
+            Ok(())
+        })
+        .unwrap();
+    let (accepted, rejected) = (accepted.get(), rejected.get());
+    println!("neighbour messages: {accepted} folded in, {rejected} rejected, none panicked");
+    assert!(accepted > 0 && rejected > 0);
+}

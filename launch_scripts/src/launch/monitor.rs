@@ -340,4 +340,82 @@ mod tests {
         assert_eq!(rows[0].new_position.targets_found, 4);
         assert_eq!(rows[0].personal_best.targets_found, 7);
     }
+
+    /// Random statuses and states (issue #10): never a panic, and every row the monitor
+    /// makes holds only values an honest swarm can produce.
+    #[test]
+    fn random_messages_never_panic_and_rows_stay_sane() {
+        use proptest::prelude::*;
+        use proptest::test_runner::{Config, TestRunner};
+        let float = prop_oneof![
+            3 => 0.0..1.0f64,
+            1 => any::<f64>(),
+            1 => Just(f64::NAN),
+            1 => Just(f64::INFINITY)
+        ];
+        // Mostly plausible (2 robots, 4 components, iterations 0 and 1), hostile values mixed
+        // in, so that some sequences complete iterations.
+        let state = (
+            prop_oneof![4 => 0..2u32, 1 => 0..6u32],
+            0..2u64,
+            prop_oneof![
+                4 => prop::collection::vec(0.0..1.0f64, 4..=4),
+                1 => prop::collection::vec(float.clone(), 3..=5)
+            ],
+            float.clone(),
+            prop_oneof![4 => 1..3u32, 1 => Just(0u32)],
+            float.clone(),
+            float,
+        );
+        let swarm_status = (0..3u64, 0..2u32, 0..50u64, 0..20u64);
+        let message = prop_oneof![state.prop_map(Ok), swarm_status.prop_map(Err)];
+        let mut runner = TestRunner::new(Config {
+            cases: 2000,
+            failure_persistence: None,
+            ..Config::default()
+        });
+        let rows = std::cell::Cell::new(0);
+        runner
+            .run(&prop::collection::vec(message, 1..40), |messages| {
+                let mut m = Monitor::new(config());
+                for msg in messages {
+                    match msg {
+                        Ok((robot, iteration, pb, f, n, pbe, pos)) => {
+                            let _ = m.on_state(&ParticleState {
+                                robot_id: robot,
+                                iteration,
+                                personal_best: pb.clone(),
+                                personal_best_fitness: f,
+                                personal_best_evaluations: n,
+                                personal_best_evaluation_fitness: pbe,
+                                position_fitness: pos,
+                                evaluated_position: pb,
+                                rejected_samples: 0,
+                            });
+                        }
+                        Err((iteration, evaluation, total, in_eval)) => {
+                            m.on_status(&status(iteration, evaluation, total, in_eval))
+                        }
+                    }
+                    for r in m.take_ready() {
+                        rows.set(rows.get() + 1);
+                        for f in r
+                            .personal_best
+                            .individual
+                            .iter()
+                            .chain(&r.new_position.individual)
+                        {
+                            prop_assert!((0.0..=1.0).contains(f), "{f}");
+                        }
+                        prop_assert!((0.0..=1.0).contains(&r.best_personal_best_fitness));
+                    }
+                }
+                Ok(())
+            })
+            .unwrap();
+        assert!(
+            rows.get() > 0,
+            "some random sequences complete an iteration"
+        );
+    }
 }
