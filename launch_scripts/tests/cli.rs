@@ -117,6 +117,12 @@ fn bad_input_is_a_clear_error_not_a_panic() {
         "scenario = { name = \"../../x\", phases = [{ from_iteration = 0, targets = 3, power = 10.0 }] }\n",
     )
     .unwrap();
+    let shared = dir.path().join("shared.toml");
+    std::fs::write(
+        &shared,
+        "[model.controller]\nshared_intensity = \"step_mean\"\n",
+    )
+    .unwrap();
     let long = dir.path().join("long.toml");
     std::fs::write(&long, "[param_ranges]\nstep_size_m = [0.1, 0.5, 1.0]\n").unwrap();
     let out = dir.path().join("x");
@@ -167,6 +173,10 @@ fn bad_input_is_a_clear_error_not_a_panic() {
         (
             vec!["adapt", "--config", escape.to_str().unwrap(), "--out", out],
             "scenario.name: \"../../x\": use letters, digits",
+        ),
+        (
+            vec!["launch", "--config", shared.to_str().unwrap(), "--out", out],
+            "model.controller.shared_intensity = step_mean runs in process only",
         ),
         (
             vec!["reproduce", "--runs", "1000000000000", "--out", out],

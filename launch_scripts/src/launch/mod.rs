@@ -110,9 +110,13 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
         epuck_interfaces::naming::domain_id_from(std::env::var("ROS_DOMAIN_ID").ok().as_deref())
             .map_err(anyhow::Error::msg)?;
     let started = Instant::now();
-    let mut recorder = RunRecorder::create(&options.out, config, options.force)?;
+    // Everything that can refuse the run comes before the output directory is made, so a
+    // refused start leaves nothing behind (no directory that then needs --force).
+    let one_process = options.processes == Processes::One;
+    let sim_settings = plan::sim_settings(config, domain_id, options.stepping, one_process)?;
     let context = Context::with_options(ContextOptions::new().domain_id(domain_id))
         .map_err(|e| anyhow::anyhow!("create DDS participant: {e:?}"))?;
+    let mut recorder = RunRecorder::create(&options.out, config, options.force)?;
     let n = config.world.robots;
 
     let interrupted = Arc::new(AtomicBool::new(false));
@@ -123,8 +127,6 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
 
     // The simulator steps on a thread of its own (its loop is busy; the robots' nodes and
     // the monitor share this thread). One stop for every node.
-    let one_process = options.processes == Processes::One;
-    let sim_settings = plan::sim_settings(config, domain_id, options.stepping, one_process)?;
     let sim_ready = Arc::new(AtomicBool::new(false));
     let (stop_tx, stop_rx) = watch::channel(false);
     let sim: SimThread = {
