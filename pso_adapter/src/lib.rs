@@ -57,7 +57,9 @@ mod swarm;
 pub use epuck_interfaces::config::{Neighbourhood, PsoParams};
 pub use error::PsoError;
 pub use fitness::FitnessMeter;
-pub use particle::{Particle, ParticleState, check_unit_fitness, neighbourhood_best};
+pub use particle::{
+    Particle, ParticleState, check_shared_state, check_unit_fitness, neighbourhood_best,
+};
 pub use robot::{
     AdapterAction, AdapterConfig, EVALUATIONS_PER_ITERATION, EvaluationKind, ParticleMessage,
     Rejected, RobotAdapter,

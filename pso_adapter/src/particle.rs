@@ -29,20 +29,12 @@ impl ParticleState {
     /// fitness in [0, 1] (a mean intensity over the sensor's cap) and at least one
     /// evaluation. The error says what is wrong.
     pub fn check(&self, dimensions: usize) -> Result<(), String> {
-        if self.personal_best.len() != dimensions {
-            return Err(format!(
-                "personal best has {} values, expected {dimensions}",
-                self.personal_best.len()
-            ));
-        }
-        if !self.personal_best.iter().all(|x| x.is_finite()) {
-            return Err("personal best is not finite".into());
-        }
-        check_unit_fitness("personal_best_fitness", self.personal_best_fitness)?;
-        if self.personal_best_evaluations == 0 {
-            return Err("personal_best_evaluations is 0".into());
-        }
-        Ok(())
+        check_shared_state(
+            &self.personal_best,
+            self.personal_best_fitness,
+            self.personal_best_evaluations,
+            dimensions,
+        )
     }
 
     /// `true` if this state can take part in the neighbourhood-best choice:
@@ -50,6 +42,30 @@ impl ParticleState {
     pub fn is_usable(&self) -> bool {
         self.personal_best_evaluations > 0 && self.personal_best_fitness.is_finite()
     }
+}
+
+/// [`ParticleState::check`] on the fields themselves, for a receiver that holds them in
+/// another type (the launcher's message).
+pub fn check_shared_state(
+    personal_best: &[f64],
+    personal_best_fitness: f64,
+    personal_best_evaluations: u32,
+    dimensions: usize,
+) -> Result<(), String> {
+    if personal_best.len() != dimensions {
+        return Err(format!(
+            "personal best has {} values, expected {dimensions}",
+            personal_best.len()
+        ));
+    }
+    if !personal_best.iter().all(|x| x.is_finite()) {
+        return Err("personal best is not finite".into());
+    }
+    check_unit_fitness("personal_best_fitness", personal_best_fitness)?;
+    if personal_best_evaluations == 0 {
+        return Err("personal_best_evaluations is 0".into());
+    }
+    Ok(())
 }
 
 /// A fitness value as a robot measures it: finite and in [0, 1].

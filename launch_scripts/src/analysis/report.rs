@@ -215,7 +215,7 @@ fn baselines_section(out: &mut String, agg: &Aggregate, name: &str, b: &Scenario
     if let (Some(f), Some(walk)) = (best_cell, b.best_random_walk()) {
         let adapted = f.final_average_group_mean;
         let fixed = b.best_group.group.mean;
-        let verdict =
+        let relation =
             if adapted > fixed + 2.0 * (f.final_average_group_sem + b.best_group.group.sem) {
                 "better than"
             } else if adapted + 2.0 * (f.final_average_group_sem + b.best_group.group.sem) < fixed {
@@ -226,7 +226,7 @@ fn baselines_section(out: &mut String, agg: &Aggregate, name: &str, b: &Scenario
         let _ = writeln!(
             out,
             "- Is adaptation better than the best fixed controller? The best adapted swarm ({}, final average \
-             {adapted:.2}) is **{verdict}** the best fixed homogeneous controller ({fixed:.2}): {:+.1} %. Against \
+             {adapted:.2}) is **{relation}** the best fixed homogeneous controller ({fixed:.2}): {:+.1} %. Against \
              the initial random population: {:+.1} %; against the best random walk (step {:.2} m): {:+.1} %.\n",
             f.neighbourhood,
             pct(fixed, adapted),

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 
 use epuck_interfaces::msg::epuck::{ParticleState, SwarmStatus};
 use epuck_search::SearchParams;
-use pso_adapter::{EvaluationKind, check_unit_fitness};
+use pso_adapter::{EvaluationKind, check_shared_state, check_unit_fitness};
 
 use crate::experiment::{Evaluation, ExperimentConfig, IterationOutcome};
 
@@ -45,15 +45,15 @@ impl Ignored {
     }
 }
 
-/// The adapters' check ([`pso_adapter::ParticleState::check`]) and the two fitness
+/// The adapters' check ([`pso_adapter::ParticleState::check`], without a copy) and the two fitness
 /// values only the monitor records.
 fn check_state(m: &ParticleState, dimensions: usize) -> Result<(), String> {
-    pso_adapter::ParticleState {
-        personal_best: m.personal_best.clone(),
-        personal_best_fitness: m.personal_best_fitness,
-        personal_best_evaluations: m.personal_best_evaluations,
-    }
-    .check(dimensions)?;
+    check_shared_state(
+        &m.personal_best,
+        m.personal_best_fitness,
+        m.personal_best_evaluations,
+        dimensions,
+    )?;
     check_unit_fitness(
         "personal_best_evaluation_fitness",
         m.personal_best_evaluation_fitness,
