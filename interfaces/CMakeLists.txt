@@ -15,6 +15,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/RelativeLocalisation.msg"
   "msg/SearchParameters.msg"
   "msg/SwarmStatus.msg"
+  "msg/UnresponsiveRobots.msg"
   DEPENDENCIES builtin_interfaces std_msgs
 )
 

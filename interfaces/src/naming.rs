@@ -3,6 +3,11 @@
 /// The robots' namespace prefix unless a user names another: robot `i` is `/epuck_<i>`.
 pub const DEFAULT_PREFIX: &str = "epuck";
 
+/// `/swarm/unresponsive_robots` (`epuck_interfaces/UnresponsiveRobots`): written by the
+/// simulator whenever the set of robots it no longer waits for changes, read by the PSO
+/// adapters (which stop waiting for those neighbours) and by the launcher.
+pub const UNRESPONSIVE_TOPIC: (&str, &str) = ("/swarm", "unresponsive_robots");
+
 /// The namespace prefix with exactly one leading `/`, checked against ROS 2 name rules
 /// (letters, digits, `_`, `/` between tokens, no `__`, no token starting with a digit), and
 /// such that `<prefix>_<i>` is a valid name too.

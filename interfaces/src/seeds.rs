@@ -15,6 +15,8 @@ pub enum Stream {
     Particle = 3,
     /// One per run of a reproduction grid: the run's master seed.
     Run = 4,
+    /// Fault injection (`swarm launch --fail-robots`): which robots fail.
+    Faults = 5,
 }
 
 /// SplitMix64 finaliser: a bijective 64-bit mix with good avalanche.
@@ -43,6 +45,7 @@ mod tests {
                 Stream::Controller,
                 Stream::Particle,
                 Stream::Run,
+                Stream::Faults,
             ] {
                 for index in 0..50 {
                     assert!(seen.insert(derive(master, stream, index)));

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use epuck_interfaces::msg::builtin_interfaces::Time;
 use epuck_interfaces::msg::epuck::{
     NeighbourReading, Observation, ParticleState, RelativeLocalisation, SearchParameters,
-    SwarmStatus,
+    SwarmStatus, UnresponsiveRobots,
 };
 use epuck_interfaces::msg::layout::{self, Field};
 use epuck_interfaces::msg::std_msgs::Header;
@@ -203,6 +203,10 @@ fn samples() -> Vec<(&'static str, Vec<Field>)> {
         }),
         entry(SearchParameters::default()),
         entry(SwarmStatus::default()),
+        entry(UnresponsiveRobots {
+            robots: vec![3, 7],
+            ..Default::default()
+        }),
     ]
 }
 

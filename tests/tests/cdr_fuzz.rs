@@ -9,7 +9,7 @@ use rustdds::{CDRDeserializerAdapter, CDRSerializerAdapter, SerializedPayload};
 use serde::{Serialize, de::DeserializeOwned};
 
 use epuck_interfaces::msg::epuck::{
-    NeighbourReading, Observation, ParticleState, SearchParameters, SwarmStatus,
+    NeighbourReading, Observation, ParticleState, SearchParameters, SwarmStatus, UnresponsiveRobots,
 };
 use epuck_interfaces::msg::geometry_msgs::Twist;
 use epuck_interfaces::msg::sensor_msgs::Illuminance;
@@ -113,6 +113,16 @@ fn hostile_bytes_never_panic_in_any_subscribed_type() {
             hammer(&SearchParameters::default(), &mut rng),
         ),
         ("SwarmStatus", hammer(&SwarmStatus::default(), &mut rng)),
+        (
+            "UnresponsiveRobots",
+            hammer(
+                &UnresponsiveRobots {
+                    robots: vec![1, 2],
+                    ..Default::default()
+                },
+                &mut rng,
+            ),
+        ),
         ("Twist", hammer(&Twist::default(), &mut rng)),
         ("Illuminance", hammer(&Illuminance::default(), &mut rng)),
     ] {

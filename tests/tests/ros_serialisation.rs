@@ -30,7 +30,7 @@ use serde_json::{Value, json};
 use epuck_interfaces::msg::builtin_interfaces::{Duration, Time};
 use epuck_interfaces::msg::epuck::{
     NeighbourReading, Observation, ParticleState, RelativeLocalisation, SearchParameters,
-    SwarmStatus,
+    SwarmStatus, UnresponsiveRobots,
 };
 use epuck_interfaces::msg::geometry_msgs::{
     Point, Pose, PoseWithCovariance, Quaternion, Transform, TransformStamped, Twist,
@@ -636,6 +636,14 @@ fn cases() -> Vec<Case> {
                 targets_found_in_evaluation: 17,
                 sim_time_s: 2904.064,
                 real_time_factor: 37.5,
+            },
+            &[],
+        ),
+        case(
+            UnresponsiveRobots {
+                stamp: Time::new(61, 440_000_000),
+                step: 960,
+                robots: vec![2, 17, 49],
             },
             &[],
         ),

@@ -176,6 +176,18 @@ pub struct SwarmStatus {
     pub real_time_factor: f64,
 }
 
+/// `epuck_interfaces/UnresponsiveRobots`: the robots the simulator no longer waits for
+/// (no command for `give_up_after_steps` steps in a row), published when the set changes.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct UnresponsiveRobots {
+    /// Sim time of the change.
+    pub stamp: Time,
+    /// Simulator step of the change.
+    pub step: u64,
+    /// Robot indices, ascending.
+    pub robots: Vec<u32>,
+}
+
 ros_message_type!(
     ParticleState => "epuck_interfaces",
     NeighbourReading => "epuck_interfaces",
@@ -183,6 +195,7 @@ ros_message_type!(
     RelativeLocalisation => "epuck_interfaces",
     SearchParameters => "epuck_interfaces",
     SwarmStatus => "epuck_interfaces",
+    UnresponsiveRobots => "epuck_interfaces",
 );
 
 #[cfg(test)]

@@ -88,7 +88,7 @@ pub const TYPE_NAMES: &[(&str, &str)] = {
     use builtin_interfaces::{Duration, Time};
     use epuck::{
         NeighbourReading, Observation, ParticleState, RelativeLocalisation, SearchParameters,
-        SwarmStatus,
+        SwarmStatus, UnresponsiveRobots,
     };
     use geometry_msgs::{
         Point, Pose, PoseWithCovariance, Quaternion, Transform, TransformStamped, Twist,
@@ -134,6 +134,7 @@ pub const TYPE_NAMES: &[(&str, &str)] = {
         RelativeLocalisation,
         SearchParameters,
         SwarmStatus,
+        UnresponsiveRobots,
     ]
 };
 
