@@ -9,7 +9,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use epuck_interfaces::dds::{self as shared, DdsError, WarnCounter, dds};
-use epuck_interfaces::msg::epuck::{Observation, RelativeLocalisation, SwarmStatus};
+use epuck_interfaces::msg::builtin_interfaces::Time;
+use epuck_interfaces::msg::epuck::{
+    Observation, RelativeLocalisation, SwarmStatus, UnresponsiveRobots,
+};
 use epuck_interfaces::msg::geometry_msgs::Twist;
 use epuck_interfaces::msg::nav_msgs::Odometry;
 use epuck_interfaces::msg::rosgraph_msgs::Clock;
@@ -29,7 +32,7 @@ use super::core::convert::{self, IrInverse, RobotFrames};
 use super::core::links::{Links, OUT_TOPICS, OutTopic};
 use super::core::lockstep::{CommandBoard, Received};
 use super::core::session::{Session, StepEvents};
-use super::core::{RealTimeFactor, Summary, is_answer};
+use super::core::{RealTimeFactor, RobotEvent, Summary, is_answer};
 use super::settings::{Mode, NODE_NAME, Settings};
 
 /// QoS of every topic the node writes: reliable, volatile, keep last 10 (rclpy's default
@@ -85,6 +88,8 @@ struct Endpoints {
     node: Node,
     clock: Publisher<Clock>,
     status: Publisher<SwarmStatus>,
+    /// Latched: a node that starts late gets the current set.
+    unresponsive: Publisher<UnresponsiveRobots>,
     markers: Publisher<MarkerArray>,
     tf: Publisher<TFMessage>,
     /// Written once; latched (transient local), so it must live as long as the node.
@@ -103,6 +108,8 @@ fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsErr
     let cmd_qos = reader_qos(settings.options.best_effort_commands);
     let clock = shared::publisher(&mut node, "/", "clock", &qos)?;
     let status = shared::publisher(&mut node, "/swarm", "status", &qos)?;
+    let (gone_ns, gone_base) = epuck_interfaces::naming::UNRESPONSIVE_TOPIC;
+    let unresponsive = shared::publisher(&mut node, gone_ns, gone_base, &shared::latched())?;
     let markers = shared::publisher(&mut node, "/swarm", "markers", &qos)?;
     let tf = shared::publisher(&mut node, "/", "tf", &qos)?;
     let tf_static = shared::publisher(&mut node, "/", "tf_static", &shared::latched())?;
@@ -130,6 +137,7 @@ fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsErr
         node,
         clock,
         status,
+        unresponsive,
         markers,
         tf,
         tf_static,
@@ -490,6 +498,7 @@ impl Run<'_> {
         pace: &mut Pace,
     ) {
         let n = self.settings.robots();
+        self.publish_unresponsive_if_changed(session);
         if events.phase_changed {
             eprintln!(
                 "[epuck_sim] iteration {}: scenario phase {} ({} targets of power {})",
@@ -605,11 +614,16 @@ fn report_timeout(run: &mut Run<'_>, session: &Session, awaited: usize) {
     let late = run.board.time_out_reporting(&mut gone);
     let o = &run.settings.options;
     for i in gone {
+        let event = RobotEvent::at(i, session);
         eprintln!(
-            "[epuck_sim] {}: no command for {} steps in a row; no longer waited for until it sends one",
+            "[epuck_sim] {}: no command for {} steps in a row (step {}, sim {:.2} s, iteration {}); no longer waited for, stands still until it sends one",
             run.settings.namespace(i),
-            o.give_up_after_steps
+            o.give_up_after_steps,
+            event.step,
+            event.sim_time_s,
+            event.iteration
         );
+        run.summary.record_lost(event);
     }
     let timed_out = run.board.counters().timed_out_steps;
     if timed_out <= WarnCounter::LIMIT || timed_out.is_multiple_of(1000) {
@@ -622,6 +636,34 @@ fn report_timeout(run: &mut Run<'_>, session: &Session, awaited: usize) {
 }
 
 impl Run<'_> {
+    /// After a step: if robots were given up on or came back, say so and publish the set on
+    /// `/swarm/unresponsive_robots`.
+    fn publish_unresponsive_if_changed(&mut self, session: &Session) {
+        let Some(returned) = self.board.take_change() else {
+            return;
+        };
+        for i in returned {
+            let event = RobotEvent::at(i, session);
+            eprintln!(
+                "[epuck_sim] {}: commands again (step {}, sim {:.2} s, iteration {}); waited for again",
+                self.settings.namespace(i),
+                event.step,
+                event.sim_time_s,
+                event.iteration
+            );
+            self.summary.record_returned(event);
+        }
+        let world = session.world();
+        let msg = UnresponsiveRobots {
+            stamp: Time::from_secs_f64(world.time_s()),
+            step: world.steps(),
+            robots: self.board.given_up().map(|i| i as u32).collect(),
+        };
+        if let Err(err) = self.e.unresponsive.publish(msg) {
+            self.failed_write("/swarm/unresponsive_robots", &err);
+        }
+    }
+
     /// Write `/clock`, `/tf`, every read per-robot topic and `/swarm/status` for the
     /// current step (`frames[i]`: robot `i`'s frames), and `/swarm/markers` when due.
     fn publish_step(

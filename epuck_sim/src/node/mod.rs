@@ -17,6 +17,7 @@
 //! | --- | --- | --- | --- |
 //! | `/clock` | rosgraph_msgs/Clock | out | sim time of the current step |
 //! | `/swarm/status` | epuck_interfaces/SwarmStatus | out | iteration, evaluation, targets found (group fitness), sim time, real-time factor |
+//! | `/swarm/unresponsive_robots` | epuck_interfaces/UnresponsiveRobots | out | the robots no longer waited for in lockstep (no command for `--give-up-after-steps` steps; they stand still), on every change; reliable, transient local |
 //! | `/swarm/markers` | visualization_msgs/MarkerArray | out, 10 Hz wall | arena, robots, headings, targets (frame `odom`) |
 //! | `/tf` | tf2_msgs/TFMessage | out | every robot's `odom → <ns>/base_link` at its `odom` pose, one message per step (while read) |
 //! | `/tf_static` | tf2_msgs/TFMessage | out, latched | every robot's `<ns>/base_link → <ns>/ps0..ps7` at the IR sensors' mounts (transient local, once) |
@@ -73,7 +74,7 @@ pub mod settings;
 
 use std::process::ExitCode;
 
-pub use core::Summary;
+pub use core::{RobotEvent, Summary};
 pub use settings::{Args, Options, Settings};
 
 /// The binary's entry point: flags, experiment file and `ROS_DOMAIN_ID`, then the loop.

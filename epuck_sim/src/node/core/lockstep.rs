@@ -11,7 +11,10 @@
 //! counts when it arrives). A command sent earlier — an answer to step k−1 still in
 //! flight — still becomes the robot's latest command but does not count as an answer. The
 //! node steps once every awaited robot has answered or the timeout passes; late robots
-//! drive with their last command, robots that never sent one stand still.
+//! drive with their last command, robots that never sent one stand still, and so do robots
+//! given up on (a dead controller must not leave its robot driving on for the rest of the
+//! run). The set of robots given up on is what the node publishes on
+//! `/swarm/unresponsive_robots` whenever it changes ([`CommandBoard::take_change`]).
 
 use epuck_interfaces::robot::VelocityCommand;
 
@@ -71,6 +74,10 @@ pub struct CommandBoard {
     give_up_after: u32,
     outstanding: usize,
     counters: BoardCounters,
+    /// The given-up set changed since [`Self::take_change`] was last called.
+    changed: bool,
+    /// Robots given up on that sent a command again, since [`Self::take_change`].
+    returned: Vec<usize>,
 }
 
 impl CommandBoard {
@@ -87,7 +94,15 @@ impl CommandBoard {
             give_up_after: give_up_after.max(1),
             outstanding: 0,
             counters: BoardCounters::default(),
+            changed: false,
+            returned: Vec::new(),
         }
+    }
+
+    /// If the set of robots given up on changed since the last call: the robots that came
+    /// back meanwhile (sent a command after being given up on). `None`: no change.
+    pub fn take_change(&mut self) -> Option<Vec<usize>> {
+        std::mem::take(&mut self.changed).then(|| std::mem::take(&mut self.returned))
     }
 
     /// Has robot `i` sent any command (since it was last given up on)?
@@ -131,7 +146,10 @@ impl CommandBoard {
             return Received::UnknownRobot;
         }
         self.heard[robot] = true;
-        self.given_up[robot] = false;
+        if std::mem::take(&mut self.given_up[robot]) {
+            self.changed = true;
+            self.returned.push(robot);
+        }
         let cmd = match command {
             Ok(cmd) => cmd,
             Err(e) => {
@@ -195,7 +213,9 @@ impl CommandBoard {
                     self.given_up[i] = true;
                     self.heard[i] = false;
                     self.late_in_a_row[i] = 0;
+                    self.latest[i] = VelocityCommand::STOP;
                     self.counters.given_up += 1;
+                    self.changed = true;
                     newly_given_up.push(i);
                 }
             }
@@ -321,14 +341,22 @@ mod tests {
             "given up: not waited for despite its publisher"
         );
         assert_eq!(
-            b.commands()[0].linear_m_s,
-            0.1,
-            "its last command stays in force"
+            b.commands()[0],
+            VelocityCommand::STOP,
+            "a robot given up on stands still"
         );
+        assert_eq!(
+            b.take_change(),
+            Some(vec![]),
+            "the set changed: robot 0 left"
+        );
+        assert_eq!(b.take_change(), None);
         b.offer(0, go(0.2), false);
         b.begin_step(|i| i == 0);
         assert_eq!(b.outstanding(), 1, "a command brings it back");
         assert_eq!(b.given_up().count(), 0);
+        assert_eq!(b.take_change(), Some(vec![0]), "robot 0 came back");
+        assert_eq!(b.commands()[0].linear_m_s, 0.2);
     }
 
     #[test]

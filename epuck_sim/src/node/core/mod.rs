@@ -44,6 +44,13 @@ pub struct Summary {
     pub late_robot_steps: u64,
     /// Times a robot stopped being waited for (`--give-up-after-steps`).
     pub given_up: u64,
+    /// Which robots were given up on, and when (the first [`Summary::MAX_EVENTS`]).
+    pub robots_lost: Vec<RobotEvent>,
+    /// Which robots given up on sent commands again, and when (the first
+    /// [`Summary::MAX_EVENTS`]).
+    pub robots_returned: Vec<RobotEvent>,
+    /// Events beyond [`Summary::MAX_EVENTS`], counted only.
+    pub robot_events_not_listed: u64,
     pub write_errors: u64,
     /// Wall seconds spent making and writing messages, waiting for commands, and stepping
     /// the world.
@@ -55,6 +62,49 @@ pub struct Summary {
     pub targets_found: u64,
     pub iteration: u64,
     pub interrupted: bool,
+}
+
+/// A robot given up on, or back, at a step.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RobotEvent {
+    pub robot: usize,
+    pub step: u64,
+    pub sim_time_s: f64,
+    pub iteration: u64,
+}
+
+impl RobotEvent {
+    /// Robot `robot` at `session`'s current step.
+    pub fn at(robot: usize, session: &session::Session) -> Self {
+        Self {
+            robot,
+            step: session.world().steps(),
+            sim_time_s: session.world().time_s(),
+            iteration: session.iteration(),
+        }
+    }
+}
+
+impl Summary {
+    /// Events listed in the summary; more are only counted (a robot that flaps between
+    /// answering and not must not grow the summary without bound).
+    pub const MAX_EVENTS: usize = 10_000;
+
+    pub fn record_lost(&mut self, e: RobotEvent) {
+        if self.robots_lost.len() < Self::MAX_EVENTS {
+            self.robots_lost.push(e);
+        } else {
+            self.robot_events_not_listed += 1;
+        }
+    }
+
+    pub fn record_returned(&mut self, e: RobotEvent) {
+        if self.robots_returned.len() < Self::MAX_EVENTS {
+            self.robots_returned.push(e);
+        } else {
+            self.robot_events_not_listed += 1;
+        }
+    }
 }
 
 /// Lockstep: does a command count as the answer to the step published at `published_at`
