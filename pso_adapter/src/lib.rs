@@ -61,7 +61,7 @@ pub use particle::{
     Particle, ParticleState, check_shared_state, check_unit_fitness, neighbourhood_best,
 };
 pub use robot::{
-    AdapterAction, AdapterConfig, EVALUATIONS_PER_ITERATION, EvaluationKind, ParticleMessage,
-    Rejected, RobotAdapter,
+    AdapterAction, AdapterConfig, EVALUATIONS_PER_ITERATION, EvaluationKind, JoinAt,
+    ParticleMessage, Rejected, RobotAdapter,
 };
 pub use swarm::{Swarm, best_index};

@@ -10,7 +10,7 @@
 //! with 64-ms samples a 120-s evaluation holds exactly 1875 samples, as in the in-process
 //! driver. While the robot waits for neighbours no fitness is measured.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -100,12 +100,17 @@ pub struct ParticleMessage {
 /// What the shell must do.
 #[derive(Debug, Clone, PartialEq)]
 pub enum AdapterAction {
-    /// Run this candidate (normalised, clamped to the evaluation range) from now on, with a
-    /// fresh controller.
+    /// Run this candidate (normalised, clamped to the evaluation range) with a fresh
+    /// controller from `from_s` (the sample that opened the evaluation: after a wait for
+    /// neighbours it lies in the past, so evaluations stay on the swarm's common schedule)
+    /// for one evaluation, or until `until_s` when given (a robot that joins a running
+    /// swarm runs its first candidate until the next iteration boundary, unmeasured).
     Run {
         iteration: u64,
         evaluation: EvaluationKind,
         candidate: Vec<f64>,
+        from_s: f64,
+        until_s: Option<f64>,
     },
     /// Publish this robot's state on the neighbourhood topic.
     Broadcast(ParticleMessage),
@@ -129,6 +134,22 @@ pub enum Rejected {
     WrongIteration { got: u64, current: u64 },
     #[error("invalid particle state: {0}")]
     Invalid(String),
+    /// A second state of the same robot for the same iteration: the first one stands, so a
+    /// forged copy sent after the real state cannot replace it.
+    #[error("robot {robot} already sent its state for iteration {iteration}")]
+    Duplicate { robot: usize, iteration: u64 },
+}
+
+impl Rejected {
+    /// The kind, as the nodes' counters and `launch.json` name it.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::NotANeighbour(_) => "not_a_neighbour",
+            Self::WrongIteration { .. } => "wrong_iteration",
+            Self::Invalid(_) => "invalid_state",
+            Self::Duplicate { .. } => "duplicate",
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -139,6 +160,10 @@ enum Phase {
     },
     Waiting {
         since_s: f64,
+    },
+    /// A robot that joined a running swarm, until the first sample of its first iteration.
+    Joining {
+        first_sample_s: f64,
     },
 }
 
@@ -159,6 +184,24 @@ pub struct RobotAdapter<R> {
     /// Neighbour states by iteration (the current one and the next, which a faster
     /// neighbour may already have sent).
     received: BTreeMap<u64, BTreeMap<usize, ParticleState>>,
+    /// Neighbours known to be gone ([`Self::set_unresponsive`]): not waited for.
+    unresponsive: BTreeSet<usize>,
+    /// Neighbours that were unresponsive at some time during the current iteration: not
+    /// waited for at its end either (a robot restarted meanwhile joins at the next
+    /// boundary, so it has no state for this iteration).
+    absent_this_iteration: BTreeSet<usize>,
+}
+
+/// Where a robot that joins a running swarm comes in ([`RobotAdapter::join`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JoinAt {
+    /// The iteration it starts with.
+    pub iteration: u64,
+    /// The time of that iteration's first sample (caller's clock).
+    pub at_s: f64,
+    /// The time of the sample that ends the candidate's warm-up run (`at_s`, or slightly
+    /// less so that float rounding of stamps cannot miss it).
+    pub first_sample_s: f64,
 }
 
 impl<R: Rng> RobotAdapter<R> {
@@ -196,9 +239,43 @@ impl<R: Rng> RobotAdapter<R> {
             iteration: 0,
             first_fitness: None,
             received: BTreeMap::new(),
+            unresponsive: BTreeSet::new(),
+            absent_this_iteration: BTreeSet::new(),
         };
         let first = adapter.start(adapter.order()[0], now_s);
         Ok((adapter, first))
+    }
+
+    /// A robot that (re)joins a running swarm at `now_s` with a fresh particle from `rng`:
+    /// it runs its initial position, unmeasured, until `join.at_s`, then takes part from
+    /// iteration `join.iteration` on like every other robot. (Not in the paper, where no
+    /// robot leaves; a restarted robot that has lost its particle is as good as a new one.)
+    #[allow(clippy::too_many_arguments)]
+    pub fn join(
+        robot_id: usize,
+        swarm_size: usize,
+        neighbourhood: Neighbourhood,
+        pso: PsoParams,
+        config: AdapterConfig,
+        rng: R,
+        now_s: f64,
+        join: JoinAt,
+    ) -> Result<(Self, AdapterAction), PsoError> {
+        let (mut adapter, _) =
+            Self::new(robot_id, swarm_size, neighbourhood, pso, config, rng, now_s)?;
+        adapter.iteration = join.iteration;
+        adapter.phase = Phase::Joining {
+            first_sample_s: join.first_sample_s,
+        };
+        let kind = adapter.order()[0];
+        let warm_up = AdapterAction::Run {
+            iteration: join.iteration,
+            evaluation: kind,
+            candidate: adapter.candidate(kind),
+            from_s: now_s,
+            until_s: Some(join.at_s),
+        };
+        Ok((adapter, warm_up))
     }
 
     pub fn robot_id(&self) -> usize {
@@ -223,21 +300,77 @@ impl<R: Rng> RobotAdapter<R> {
         EvaluationKind::in_order(self.pso.evaluation_order)
     }
 
+    /// Has not yet finished an iteration (its particle is still the fresh one)?
+    pub fn is_fresh(&self) -> bool {
+        self.particle.state().personal_best_evaluations == 0
+    }
+
+    /// A fresh robot that learns the swarm is further on than it thought (its first
+    /// samples were old ones, e.g. from a writer's history): join at `join` instead.
+    /// Nothing happens unless the robot is fresh and `join` is a later iteration.
+    pub fn rejoin(&mut self, now_s: f64, join: JoinAt) -> Option<AdapterAction> {
+        if !self.is_fresh() || join.iteration <= self.iteration {
+            return None;
+        }
+        self.meter.reset();
+        self.first_fitness = None;
+        self.iteration = join.iteration;
+        self.received.retain(|&it, _| it >= join.iteration);
+        self.phase = Phase::Joining {
+            first_sample_s: join.first_sample_s,
+        };
+        let kind = self.order()[0];
+        Some(AdapterAction::Run {
+            iteration: join.iteration,
+            evaluation: kind,
+            candidate: self.candidate(kind),
+            from_s: now_s,
+            until_s: Some(join.at_s),
+        })
+    }
+
+    fn candidate(&self, kind: EvaluationKind) -> Vec<f64> {
+        match kind {
+            EvaluationKind::PersonalBest => self.particle.evaluation_personal_best(&self.pso),
+            EvaluationKind::NewPosition => self.particle.evaluation_position(&self.pso),
+        }
+    }
+
     fn start(&mut self, kind: EvaluationKind, now_s: f64) -> AdapterAction {
         self.meter.reset();
         self.phase = Phase::Evaluating {
             kind,
             started_s: now_s,
         };
-        let candidate = match kind {
-            EvaluationKind::PersonalBest => self.particle.evaluation_personal_best(&self.pso),
-            EvaluationKind::NewPosition => self.particle.evaluation_position(&self.pso),
-        };
         AdapterAction::Run {
             iteration: self.iteration,
             evaluation: kind,
-            candidate,
+            candidate: self.candidate(kind),
+            from_s: now_s,
+            until_s: None,
         }
+    }
+
+    /// The neighbours this robot no longer waits for: the robots the simulator has stopped
+    /// waiting for (`/swarm/unresponsive_robots`), replacing the previous set. A particle
+    /// waiting only for such neighbours moves at once with the states it has.
+    pub fn set_unresponsive(
+        &mut self,
+        now_s: f64,
+        robots: impl IntoIterator<Item = usize>,
+    ) -> Vec<AdapterAction> {
+        self.unresponsive = robots
+            .into_iter()
+            .filter(|j| self.neighbours.contains(j))
+            .collect();
+        self.absent_this_iteration
+            .extend(self.unresponsive.iter().copied());
+        self.try_move(now_s, false)
+    }
+
+    /// Neighbours currently not waited for.
+    pub fn unresponsive(&self) -> &BTreeSet<usize> {
+        &self.unresponsive
     }
 
     /// One intensity sample at `now_s`. Non-finite samples are counted as rejected by the
@@ -245,6 +378,13 @@ impl<R: Rng> RobotAdapter<R> {
     pub fn on_sample(&mut self, now_s: f64, intensity: f64) -> Vec<AdapterAction> {
         let mut actions = Vec::new();
         if !now_s.is_finite() {
+            return actions;
+        }
+        if let Phase::Joining { first_sample_s } = self.phase {
+            if now_s >= first_sample_s {
+                actions.push(self.start(self.order()[0], now_s));
+                self.meter.record(intensity);
+            }
             return actions;
         }
         let Phase::Evaluating { kind, started_s } = self.phase else {
@@ -313,15 +453,20 @@ impl<R: Rng> RobotAdapter<R> {
         msg.state
             .check(self.particle.dimensions())
             .map_err(Rejected::Invalid)?;
-        self.received
-            .entry(msg.iteration)
-            .or_default()
-            .insert(msg.robot_id, msg.state);
+        let states = self.received.entry(msg.iteration).or_default();
+        if states.contains_key(&msg.robot_id) {
+            return Err(Rejected::Duplicate {
+                robot: msg.robot_id,
+                iteration: msg.iteration,
+            });
+        }
+        states.insert(msg.robot_id, msg.state);
         Ok(self.try_move(now_s, false))
     }
 
     /// Let time pass: after `neighbour_timeout_s` of waiting the particle moves with the
-    /// states that arrived.
+    /// states that arrived. Its next evaluation still begins at the sample that ended the
+    /// last one (it misses the samples of the wait), so it ends on the common schedule.
     pub fn poll(&mut self, now_s: f64) -> Vec<AdapterAction> {
         self.try_move(now_s, true)
     }
@@ -340,7 +485,10 @@ impl<R: Rng> RobotAdapter<R> {
         let timed_out = check_timeout
             && now_s.is_finite()
             && now_s - since_s >= self.config.neighbour_timeout_s;
-        if !missing.is_empty() && !timed_out {
+        let awaited = missing
+            .iter()
+            .any(|j| !self.unresponsive.contains(j) && !self.absent_this_iteration.contains(j));
+        if awaited && !timed_out {
             return Vec::new();
         }
         let states = self.received.remove(&self.iteration).unwrap_or_default();
@@ -357,7 +505,8 @@ impl<R: Rng> RobotAdapter<R> {
         };
         self.iteration += 1;
         self.received.retain(|&it, _| it >= self.iteration);
+        self.absent_this_iteration = self.unresponsive.clone();
         let first = self.order()[0];
-        vec![moved, self.start(first, now_s)]
+        vec![moved, self.start(first, since_s)]
     }
 }

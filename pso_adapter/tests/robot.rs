@@ -243,6 +243,199 @@ fn a_silent_neighbour_delays_only_until_the_timeout() {
         }
     ));
     assert_eq!(a.iteration(), 1);
+    // The next evaluation still began where the last one ended (the common schedule), not
+    // at the timeout: the samples of the wait are lost, the boundary is not moved.
+    let AdapterAction::Run {
+        from_s, until_s, ..
+    } = &actions[1]
+    else {
+        unreachable!()
+    };
+    assert_eq!((*from_s, *until_s), (t, None));
+}
+
+/// Issue #10: a neighbour the simulator reports unresponsive is not waited for; a robot
+/// waiting only for such neighbours moves at once, and one that hears of it before the
+/// boundary never waits.
+#[test]
+fn unresponsive_neighbours_are_not_waited_for() {
+    let cfg = AdapterConfig {
+        evaluation_s: 1.0,
+        neighbour_timeout_s: 100.0,
+        ..AdapterConfig::default()
+    };
+    let new = || {
+        RobotAdapter::new(
+            0,
+            5,
+            Neighbourhood::LBEST,
+            PsoParams::default(),
+            cfg,
+            rng(0),
+            0.0,
+        )
+        .unwrap()
+        .0
+    };
+    let to_boundary = |a: &mut RobotAdapter<_>| {
+        let mut t = 0.0;
+        loop {
+            t += DT;
+            let actions = a.on_sample(t, 50.0);
+            if actions
+                .iter()
+                .any(|x| matches!(x, AdapterAction::Broadcast(_)))
+            {
+                return (t, actions);
+            }
+        }
+    };
+    // Told while waiting.
+    let mut a = new();
+    let (t, _) = to_boundary(&mut a);
+    a.on_neighbour(t, broadcast_like(1, 0)).unwrap();
+    assert!(
+        a.set_unresponsive(t, [3]).is_empty(),
+        "3 is not a neighbour"
+    );
+    let actions = a.set_unresponsive(t, [4, 3]);
+    assert_eq!(
+        actions[0],
+        AdapterAction::Moved {
+            iteration: 0,
+            missing: vec![4]
+        }
+    );
+    assert_eq!(a.unresponsive().iter().copied().collect::<Vec<_>>(), [4]);
+    // Told before the boundary: moves at the boundary without waiting.
+    let mut b = new();
+    b.set_unresponsive(0.0, [4]);
+    let mut b_actions = Vec::new();
+    let mut t = 0.0;
+    while !b_actions
+        .iter()
+        .any(|x| matches!(x, AdapterAction::Broadcast(_)))
+    {
+        t += DT;
+        b_actions = b.on_sample(t, 50.0);
+    }
+    assert_eq!(b.iteration(), 0, "still waits for robot 1");
+    let moved = b.on_neighbour(t, broadcast_like(1, 0)).unwrap();
+    assert!(matches!(moved[0], AdapterAction::Moved { .. }));
+    assert_eq!(b.iteration(), 1);
+    // Robot 4 comes back during iteration 1 (restarted: it joins at iteration 2, so it has
+    // no state for 1): not waited for at the end of 1, waited for again at the end of 2.
+    b.set_unresponsive(t, []);
+    let boundary = |b: &mut RobotAdapter<_>, mut t: f64| loop {
+        t += DT;
+        if b.on_sample(t, 50.0)
+            .iter()
+            .any(|x| matches!(x, AdapterAction::Broadcast(_)))
+        {
+            return t;
+        }
+    };
+    let t1 = boundary(&mut b, t);
+    b.on_neighbour(t1, broadcast_like(1, 1)).unwrap();
+    assert_eq!(b.iteration(), 2, "robot 4 was away during iteration 1");
+    let t2 = boundary(&mut b, t1);
+    b.on_neighbour(t2, broadcast_like(1, 2)).unwrap();
+    assert_eq!(b.iteration(), 2, "robot 4 is awaited again for iteration 2");
+}
+
+/// Issue #10: the first state of a robot for an iteration stands; a second (a forged copy
+/// sent after the real one) is rejected, not swapped in.
+#[test]
+fn a_second_state_for_the_same_iteration_does_not_replace_the_first() {
+    let (mut a, _) = RobotAdapter::new(
+        0,
+        5,
+        Neighbourhood::LBEST,
+        PsoParams::default(),
+        config(1.0),
+        rng(0),
+        0.0,
+    )
+    .unwrap();
+    a.on_neighbour(0.0, broadcast_like(1, 0)).unwrap();
+    let mut forged = broadcast_like(1, 0);
+    forged.state.personal_best_fitness = 0.99;
+    let e = a.on_neighbour(0.0, forged).unwrap_err();
+    assert_eq!(
+        e,
+        Rejected::Duplicate {
+            robot: 1,
+            iteration: 0
+        }
+    );
+    assert_eq!(e.kind(), "duplicate");
+}
+
+/// Issue #10: a robot that joins a running swarm runs its first candidate unmeasured until
+/// the iteration boundary it was given, then evaluates from there like the others.
+#[test]
+fn a_joining_robot_starts_measuring_at_the_next_iteration_boundary() {
+    let cfg = AdapterConfig {
+        evaluation_s: 1.0 - DT / 2.0,
+        neighbour_timeout_s: 0.5,
+        ..AdapterConfig::default()
+    };
+    let join = pso_adapter::JoinAt {
+        iteration: 3,
+        at_s: 6.0,
+        first_sample_s: 6.0 - DT / 2.0,
+    };
+    let (mut a, warm_up) = RobotAdapter::join(
+        2,
+        5,
+        Neighbourhood::LBEST,
+        PsoParams::default(),
+        cfg,
+        rng(2),
+        4.2,
+        join,
+    )
+    .unwrap();
+    let AdapterAction::Run {
+        iteration,
+        from_s,
+        until_s,
+        ..
+    } = warm_up
+    else {
+        panic!("a joining robot first runs a candidate")
+    };
+    assert_eq!((iteration, from_s, until_s), (3, 4.2, Some(6.0)));
+    assert_eq!(a.iteration(), 3);
+    assert!(
+        a.on_sample(5.9, 80.0).is_empty(),
+        "not measured before the boundary"
+    );
+    let at = a.on_sample(6.0, 80.0);
+    assert!(matches!(
+        at[..],
+        [AdapterAction::Run {
+            iteration: 3,
+            until_s: None,
+            ..
+        }]
+    ));
+    let mut evaluated = None;
+    let mut t = 6.0;
+    while evaluated.is_none() {
+        t += DT;
+        evaluated = a.on_sample(t, 80.0).into_iter().find_map(|x| match x {
+            AdapterAction::Evaluated {
+                iteration, samples, ..
+            } => Some((iteration, samples)),
+            _ => None,
+        });
+    }
+    assert_eq!(
+        evaluated,
+        Some((3, 16)),
+        "a whole evaluation from the boundary"
+    );
 }
 
 fn broadcast_like(robot_id: usize, iteration: u64) -> ParticleMessage {

@@ -19,8 +19,8 @@ use epuck_interfaces::robot::control_steps;
 use rand::Rng;
 
 use crate::{
-    AdapterAction, AdapterConfig, EvaluationKind, Neighbourhood, ParticleMessage, ParticleState,
-    PsoError, PsoParams, Rejected, RobotAdapter,
+    AdapterAction, AdapterConfig, EVALUATIONS_PER_ITERATION, EvaluationKind, JoinAt, Neighbourhood,
+    ParticleMessage, ParticleState, PsoError, PsoParams, Rejected, RobotAdapter,
 };
 
 /// What the node must publish or log.
@@ -139,6 +139,8 @@ pub struct AdapterCore<R> {
     adapter: Option<RobotAdapter<R>>,
     last_sample: Option<(f64, f64)>,
     record: IterationRecord,
+    /// The robots the simulator last said it no longer waits for.
+    unresponsive: Vec<usize>,
 }
 
 impl<R: Rng> AdapterCore<R> {
@@ -150,7 +152,44 @@ impl<R: Rng> AdapterCore<R> {
             adapter: None,
             last_sample: None,
             record: IterationRecord::default(),
+            unresponsive: Vec::new(),
         })
+    }
+
+    /// Where a robot whose first sample is stamped `now_s` comes in: `None` at the start of
+    /// the run (step 0), otherwise at the next iteration boundary of the common schedule
+    /// (every iteration is two evaluations of a whole number of steps from sim time 0).
+    fn join_at(&self, now_s: f64) -> Option<JoinAt> {
+        let period = self.setup.sample_period_s;
+        let step = (now_s / period).round();
+        if step < 0.5 {
+            return None;
+        }
+        let per_iteration =
+            self.setup.steps_per_evaluation() * f64::from(EVALUATIONS_PER_ITERATION);
+        let iteration = (step / per_iteration).ceil();
+        let at_step = iteration * per_iteration;
+        Some(JoinAt {
+            iteration: iteration as u64,
+            at_s: at_step * period,
+            first_sample_s: (at_step - 0.5) * period,
+        })
+    }
+
+    /// The simulator's set of robots it no longer waits for (`/swarm/unresponsive_robots`):
+    /// ids outside the swarm are dropped; a particle waiting only for such neighbours moves.
+    pub fn on_unresponsive(&mut self, robots: &[u32]) -> Vec<Output> {
+        self.unresponsive = robots
+            .iter()
+            .map(|&r| r as usize)
+            .filter(|&r| r < self.setup.swarm_size)
+            .collect();
+        let now = self.last_sample.map_or(0.0, |(t, _)| t);
+        let Some(adapter) = self.adapter.as_mut() else {
+            return Vec::new();
+        };
+        let actions = adapter.set_unresponsive(now, self.unresponsive.iter().copied());
+        self.outputs(actions, true)
     }
 
     pub fn setup(&self) -> &AdapterSetup {
@@ -167,21 +206,48 @@ impl<R: Rng> AdapterCore<R> {
         if self.last_sample.is_some_and(|(t, _)| now <= t) {
             return Ok(Vec::new());
         }
-        self.last_sample = Some((now, intensity));
+        let previous = self.last_sample.replace((now, intensity));
         let mut actions = Vec::new();
+        // A fresh robot whose samples jump ahead by more than an evaluation (its first ones
+        // were old: in one participant a restarted node's reader can be handed the samples
+        // a writer still holds from before it died) joins where the swarm is now.
+        if let (Some(adapter), Some((t, _))) = (self.adapter.as_ref(), previous)
+            && adapter.is_fresh()
+            && now - t > self.setup.effective_evaluation_s()
+            && let Some(join) = self.join_at(now)
+            && let Some(adapter) = self.adapter.as_mut()
+            && let Some(run) = adapter.rejoin(now, join)
+        {
+            actions.push(run);
+        }
         if self.adapter.is_none() {
             let Some(rng) = self.rng.take() else {
                 return Ok(Vec::new());
             };
-            let (adapter, first) = RobotAdapter::new(
-                self.setup.robot_id,
-                self.setup.swarm_size,
-                self.setup.neighbourhood,
-                self.setup.pso.clone(),
-                self.setup.adapter_config(),
-                rng,
-                now,
-            )?;
+            let s = &self.setup;
+            let (mut adapter, first) = match self.join_at(now) {
+                None => RobotAdapter::new(
+                    s.robot_id,
+                    s.swarm_size,
+                    s.neighbourhood,
+                    s.pso.clone(),
+                    s.adapter_config(),
+                    rng,
+                    now,
+                )?,
+                Some(join) => RobotAdapter::join(
+                    s.robot_id,
+                    s.swarm_size,
+                    s.neighbourhood,
+                    s.pso.clone(),
+                    s.adapter_config(),
+                    rng,
+                    now,
+                    join,
+                )?,
+            };
+            // Nothing can be waiting yet: no actions.
+            let _ = adapter.set_unresponsive(now, self.unresponsive.iter().copied());
             self.adapter = Some(adapter);
             actions.push(first);
         }
@@ -240,12 +306,15 @@ impl<R: Rng> AdapterCore<R> {
                     iteration,
                     evaluation,
                     candidate,
+                    from_s,
+                    until_s,
                 } => {
-                    let (start, _) = self.last_sample.unwrap_or((0.0, 0.0));
-                    if evaluation == EvaluationKind::NewPosition {
+                    if evaluation == EvaluationKind::NewPosition && until_s.is_none() {
                         self.record.evaluated_position = candidate.clone();
                     }
-                    match self.assignment(start, iteration, evaluation, &candidate) {
+                    let duration_s =
+                        until_s.map_or(self.setup.effective_evaluation_s(), |u| u - from_s);
+                    match self.assignment(from_s, duration_s, iteration, evaluation, &candidate) {
                         Ok(a) => out.push(Output::Assign(a)),
                         // Cannot happen: the ranges were validated and the candidate has the
                         // PSO's dimension (checked against the controller by the setup).
@@ -295,6 +364,7 @@ impl<R: Rng> AdapterCore<R> {
     fn assignment(
         &self,
         start_s: f64,
+        duration_s: f64,
         iteration: u64,
         evaluation: EvaluationKind,
         candidate: &[f64],
@@ -302,7 +372,8 @@ impl<R: Rng> AdapterCore<R> {
         let p = self.setup.ranges.scale(candidate)?;
         Ok(SearchParameters {
             valid_from: Time::from_secs_f64(start_s),
-            duration_s: self.setup.effective_evaluation_s(),
+            // 0 ("until replaced") for a warm-up that ends where it begins.
+            duration_s: duration_s.max(0.0),
             iteration,
             evaluation: evaluation.index(self.setup.pso.evaluation_order),
             step_size_m: p.step_size_m,
@@ -480,5 +551,52 @@ mod tests {
                 "particle {i}"
             );
         }
+    }
+
+    /// Issue #10: an adapter whose first sample comes in the middle of a run (a restarted
+    /// robot) joins at the next iteration boundary of the common schedule.
+    #[test]
+    fn a_core_started_late_joins_at_the_next_iteration_boundary() {
+        let mut core = AdapterCore::new(setup(1), rng(1)).unwrap();
+        let per_iteration = 2 * SAMPLES;
+        // In iteration 2: joins at iteration 3's first sample.
+        let k0 = 2 * per_iteration + 3;
+        let first = core.on_sample(stamp(k0), 50.0).unwrap();
+        let [Output::Assign(warm_up)] = &first[..] else {
+            panic!("{first:?}")
+        };
+        assert_eq!(warm_up.iteration, 3);
+        let boundary = 3 * per_iteration;
+        assert!(
+            (warm_up.duration_s - (boundary - k0) as f64 * 0.064).abs() < 1e-9,
+            "{warm_up:?}"
+        );
+        for k in k0 + 1..boundary {
+            assert!(core.on_sample(stamp(k), 50.0).unwrap().is_empty(), "{k}");
+        }
+        let at = core.on_sample(stamp(boundary), 50.0).unwrap();
+        let [Output::Assign(a)] = &at[..] else {
+            panic!("{at:?}")
+        };
+        assert_eq!((a.iteration, a.valid_from), (3, stamp(boundary)));
+        assert_eq!(core.adapter().unwrap().iteration(), 3);
+    }
+
+    /// A restarted node can first be handed old samples (a writer's last ones from before
+    /// it died): when the samples then jump ahead, the joining adapter joins where the
+    /// swarm is now, not where the old sample said.
+    #[test]
+    fn a_joining_core_follows_samples_that_jump_ahead() {
+        let mut core = AdapterCore::new(setup(1), rng(1)).unwrap();
+        let per_iteration = 2 * SAMPLES;
+        core.on_sample(stamp(per_iteration + 2), 50.0).unwrap();
+        assert_eq!(core.adapter().unwrap().iteration(), 2);
+        let now = 4 * per_iteration + 1;
+        let out = core.on_sample(stamp(now), 50.0).unwrap();
+        let [Output::Assign(warm_up)] = &out[..] else {
+            panic!("{out:?}")
+        };
+        assert_eq!(warm_up.iteration, 5);
+        assert_eq!(core.adapter().unwrap().iteration(), 5);
     }
 }

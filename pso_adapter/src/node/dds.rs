@@ -3,7 +3,9 @@
 
 use epuck_interfaces::dds::{self as shared, DdsError, WarnCounter, dds};
 use epuck_interfaces::msg::builtin_interfaces::Time;
-use epuck_interfaces::msg::epuck::{Observation, ParticleState, SearchParameters};
+use epuck_interfaces::msg::epuck::{
+    Observation, ParticleState, SearchParameters, UnresponsiveRobots,
+};
 use epuck_interfaces::msg::sensor_msgs::Illuminance;
 use epuck_interfaces::seeds::{Stream, derive};
 use futures::StreamExt;
@@ -14,7 +16,7 @@ use serde::Serialize;
 use tokio::sync::watch;
 
 use super::core::{AdapterCore, Output};
-use super::settings::{FitnessFrom, NEIGHBOURHOOD_TOPIC, NODE_NAME, Settings};
+use super::settings::{FitnessFrom, NEIGHBOURHOOD_TOPIC, NODE_NAME, Settings, UNRESPONSIVE_TOPIC};
 use crate::Rejected;
 
 /// What an adapter node did, printed at exit.
@@ -32,6 +34,10 @@ pub struct Summary {
     pub short_evaluations: u64,
     pub neighbour_states_used: u64,
     pub rejected_neighbour_states: u64,
+    /// The rejected states by kind ([`Rejected::kind`]).
+    pub rejected_by_kind: std::collections::BTreeMap<&'static str, u64>,
+    /// Changes of the simulator's unresponsive set received.
+    pub unresponsive_updates: u64,
     pub malformed_messages: u64,
     pub write_errors: u64,
 }
@@ -89,6 +95,14 @@ pub async fn run(
         shared::publisher(&mut node, topic_ns, topic_base, &qos)?;
     let states_in =
         shared::subscription::<ParticleState>(&mut node, topic_ns, topic_base, &states_qos)?;
+    let (gone_ns, gone_base) = UNRESPONSIVE_TOPIC;
+    let unresponsive = shared::subscription::<UnresponsiveRobots>(
+        &mut node,
+        gone_ns,
+        gone_base,
+        &shared::latched(),
+    )?;
+    let mut unresponsive_stream = Box::pin(unresponsive.async_stream());
 
     let rng = Pcg64Mcg::seed_from_u64(derive(
         settings.seed,
@@ -164,7 +178,7 @@ pub async fn run(
                 Output::MovedWithout { iteration, missing } => {
                     summary.incomplete_moves += 1;
                     eprintln!(
-                        "[{who}] iteration {iteration}: moved without the states of robots {missing:?} (neighbour timeout)"
+                        "[{who}] iteration {iteration}: moved without the states of robots {missing:?} (unresponsive or neighbour timeout)"
                     );
                 }
             }
@@ -209,6 +223,7 @@ pub async fn run(
                         Err(Rejected::NotANeighbour(_)) => {}
                         Err(e) => {
                             summary.rejected_neighbour_states += 1;
+                            *summary.rejected_by_kind.entry(e.kind()).or_default() += 1;
                             rejected.warn(&who, || format!(
                                 "particle state of robot {} (iteration {}) rejected: {e}",
                                 m.robot_id, m.iteration
@@ -216,6 +231,17 @@ pub async fn run(
                         }
                     },
                     Err(e) => malformed.warn(&who, || format!("particle state dropped: {e}")),
+                }
+            }
+            item = unresponsive_stream.next() => {
+                let Some(item) = item else { break };
+                match item {
+                    Ok((m, _)) => {
+                        summary.unresponsive_updates += 1;
+                        let outs = core.on_unresponsive(&m.robots);
+                        carry_out(outs, &mut summary, &mut write);
+                    }
+                    Err(e) => malformed.warn(&who, || format!("unresponsive robots dropped: {e}")),
                 }
             }
         }

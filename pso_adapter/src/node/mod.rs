@@ -7,6 +7,7 @@
 //! | --- | --- | --- | --- |
 //! | `<ns>/intensity` | sensor_msgs/Illuminance | in | the robot's perceived intensity, one sample per control step, stamped with sim time (or the `intensity` of `<ns>/observation` with `--fitness-from observation`, as `swarm launch` does) |
 //! | `<ns>/search_parameters` | epuck_interfaces/SearchParameters | out | the four parameters for the next evaluation, from the first sample of it on (reliable, transient local, depth 1: a late search node still gets the current one) |
+//! | `/swarm/unresponsive_robots` | epuck_interfaces/UnresponsiveRobots | in | the robots the simulator no longer waits for: neighbours in it are not waited for at iteration boundaries |
 //! | `/swarm/particle_states` | epuck_interfaces/ParticleState | in and out | the neighbourhood topic: every adapter's state after each iteration; each reads its neighbours' (ring or global, §4.1) |
 //!
 //! Evaluations last `evaluation_s` of the samples' stamps (sim time): the adapter's clock

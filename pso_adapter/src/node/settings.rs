@@ -18,6 +18,7 @@ pub const NODE_NAME: &str = "pso_adapter";
 /// The neighbourhood topic: every adapter publishes its particle state here after each
 /// iteration and reads its neighbours' (§4.1).
 pub const NEIGHBOURHOOD_TOPIC: (&str, &str) = ("/swarm", "particle_states");
+pub use epuck_interfaces::naming::UNRESPONSIVE_TOPIC;
 
 /// Which topic the adapter measures its robot's intensity on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
