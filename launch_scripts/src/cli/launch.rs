@@ -45,6 +45,13 @@ pub struct LaunchArgs {
     /// (BENCHMARKS.md), and can cost when a CPU is busy with something else.
     #[arg(long)]
     no_pinning: bool,
+    /// Fault injection: kill COUNT robots (chosen from the seed; SIGKILL of their processes
+    /// with --processes per-robot, their nodes ended in one process) in the middle of
+    /// iteration K's first evaluation, and optionally restart them (fresh nodes and
+    /// particles, joining at the next iteration boundary) in iteration M. launch.json says
+    /// which robots, when, and what the simulator saw.
+    #[arg(long, value_name = "COUNT@iteration:K[,restart@iteration:M]")]
+    fail_robots: Option<crate::launch::faults::FailRobots>,
 }
 
 #[derive(Debug, Args)]
@@ -90,6 +97,7 @@ pub fn launch(args: &LaunchArgs) -> Result<()> {
             neighbour_timeout_s: args.neighbour_timeout_s,
             pinned: !args.no_pinning,
         },
+        fail_robots: args.fail_robots,
         stepping: Stepping {
             lockstep_timeout: Duration::from_millis(args.lockstep_timeout_ms),
             start_timeout: seconds("--start-timeout-s", args.start_timeout_s)?,

@@ -42,6 +42,9 @@ pub struct IterationRow {
     pub ccw_limit_rad_mean: f64,
     /// Non-finite intensity samples rejected by the fitness meters in both evaluations.
     pub rejected_samples: u64,
+    /// Robots whose results this row holds: every robot in process; over DDS the robots
+    /// whose particle state for the iteration arrived (fewer when robots were lost).
+    pub robots: usize,
 }
 
 impl IterationRow {
@@ -79,6 +82,7 @@ impl IterationRow {
             ccw_limit_rad_mean: mean_of(|p| p.ccw_limit_rad),
             rejected_samples: outcome.personal_best.rejected_samples
                 + outcome.new_position.rejected_samples,
+            robots: outcome.personal_best.individual.len(),
         }
     }
 }

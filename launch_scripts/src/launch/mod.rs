@@ -5,6 +5,7 @@
 //! `/swarm/particle_states`, shows progress, and writes the same `iterations.csv` as
 //! `swarm adapt` ([`monitor`]); everything is derived from one configuration ([`plan`]).
 
+pub mod faults;
 pub mod monitor;
 pub mod plan;
 pub mod robot_start;
@@ -17,7 +18,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context as _, Result, bail};
 use epuck_interfaces::dds as shared;
-use epuck_interfaces::msg::epuck::{ParticleState, SwarmStatus};
+use epuck_interfaces::msg::epuck::{ParticleState, SwarmStatus, UnresponsiveRobots};
 use futures::StreamExt;
 use indicatif::ProgressBar;
 use ros2_client::{Context, ContextOptions, NodeName, NodeOptions};
@@ -25,6 +26,7 @@ use serde::Serialize;
 use tokio::sync::watch;
 
 use crate::experiment::{ExperimentConfig, IterationRow, RunRecorder, Summary, println_above};
+use faults::{FailRobots, FaultAction, FaultEvent, FaultPlan};
 use monitor::Monitor;
 use plan::Stepping;
 
@@ -47,6 +49,8 @@ pub struct LaunchOptions {
     pub processes: Processes,
     pub stepping: Stepping,
     pub robot: RobotOptions,
+    /// `--fail-robots`: kill (and restart) robots during the run ([`faults`]).
+    pub fail_robots: Option<FailRobots>,
 }
 
 /// How every robot's nodes run, in this process or in one of their own.
@@ -70,12 +74,16 @@ pub struct NodeTotals {
     pub held: u64,
     /// ... and were given with the old ones after the wait ran out.
     pub released_on_timeout: u64,
+    /// `search_parameters` messages the search nodes refused (out of range, non-finite).
+    pub rejected_assignments: u64,
     pub samples: u64,
     pub evaluations: u64,
     pub incomplete_moves: u64,
     /// Evaluations that missed a sample (0: fitness exactly as in the in-process run).
     pub short_evaluations: u64,
     pub rejected_neighbour_states: u64,
+    /// The adapters' rejected states by kind (`pso_adapter::Rejected::kind`).
+    pub rejected_neighbour_states_by_kind: std::collections::BTreeMap<&'static str, u64>,
     pub malformed_messages: u64,
     pub write_errors: u64,
 }
@@ -101,6 +109,23 @@ pub struct LaunchReport {
     /// The ignored messages by kind (`undecodable` and the monitor's
     /// [`Ignored::kind`](monitor::Ignored::kind)s).
     pub ignored_by_kind: std::collections::BTreeMap<&'static str, u64>,
+    /// Robots the simulator stopped waiting for, and when (a robot killed, hung, or held
+    /// too long at an iteration boundary); the same list is in `simulator`.
+    pub robots_lost: Vec<epuck_sim::node::RobotEvent>,
+    /// Robots that sent commands again after being lost, and when.
+    pub robots_rejoined: Vec<epuck_sim::node::RobotEvent>,
+    /// Rows of `iterations.csv` with fewer robots than the swarm (its `robots` column).
+    pub iterations_missing_robots: u64,
+    /// What `--fail-robots` did.
+    pub fault_injection: Option<FaultReport>,
+}
+
+/// `--fail-robots` in `launch.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct FaultReport {
+    pub spec: FailRobots,
+    pub robots: Vec<usize>,
+    pub events: Vec<FaultEvent>,
 }
 
 /// Run one launch of `config`. Returns the report; the run's files are in `options.out`.
@@ -152,54 +177,41 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
         std::thread::sleep(Duration::from_millis(5));
     }
 
-    let mut children = Vec::new();
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_time()
         .build()
         .context("tokio runtime")?;
     let local = tokio::task::LocalSet::new();
-    let mut search_tasks = Vec::new();
-    let mut adapter_tasks = Vec::new();
-    match options.processes {
-        Processes::One => {
-            for i in 0..n {
-                let s = plan::search_settings(
-                    config,
-                    i,
-                    domain_id,
-                    options.robot.parameter_services,
-                    true,
-                )?;
-                let a = plan::adapter_settings(
-                    config,
-                    i,
-                    domain_id,
-                    true,
-                    options.robot.neighbour_timeout_s,
-                )?;
-                search_tasks.push(local.spawn_local(epuck_search::node::dds::run(
-                    context.clone(),
-                    s,
-                    stop_rx.clone(),
-                )));
-                adapter_tasks.push(local.spawn_local(pso_adapter::node::dds::run(
-                    context.clone(),
-                    a,
-                    stop_rx.clone(),
-                )));
-            }
-        }
-        Processes::PerRobot => {
-            let logs = options.out.join("logs");
-            std::fs::create_dir_all(&logs)
-                .with_context(|| format!("creating {}", logs.display()))?;
-            let exe = std::env::current_exe().context("locating the swarm executable")?;
-            let config_file = options.out.join(RunRecorder::CONFIG_TOML);
-            for i in 0..n {
-                children.push(spawn_robot(&exe, &config_file, i, &logs, options.robot)?);
-            }
-        }
+    let mut fault_plan = match options.fail_robots {
+        Some(spec) => Some(
+            FaultPlan::new(
+                spec,
+                n,
+                config.iterations as u64,
+                config.steps_per_iteration() as f64 * config.world.control_step_s,
+                config.seed,
+            )
+            .map_err(anyhow::Error::msg)?,
+        ),
+        None => None,
+    };
+    let mut robots = RobotNodes {
+        config,
+        domain_id,
+        options,
+        context: context.clone(),
+        stop: stop_rx.clone(),
+        search_tasks: Vec::new(),
+        adapter_tasks: Vec::new(),
+        running: vec![None; n],
+        children: (0..n).map(|_| None).collect(),
+        ended: Vec::new(),
+    };
+    if options.processes == Processes::PerRobot {
+        let logs = options.out.join("logs");
+        std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
     }
+    local.block_on(&runtime, async { (0..n).try_for_each(|i| robots.start(i)) })?;
 
     let bar = crate::experiment::iterations_bar(config.iterations, options.quiet);
     bar.set_message("waiting for every robot to connect");
@@ -220,14 +232,20 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
             &sim,
             &interrupted,
             started,
+            &mut robots,
+            fault_plan.as_mut(),
         ),
     );
     bar.finish_and_clear();
 
-    // Stop everything and collect the nodes' figures.
+    // Stop everything and collect the nodes' figures (of the nodes that were not killed).
     let _ = stop_tx.send(true);
     let mut totals = NodeTotals::default();
     let mut node_errors = Vec::new();
+    let (search_tasks, adapter_tasks) = (
+        std::mem::take(&mut robots.search_tasks),
+        std::mem::take(&mut robots.adapter_tasks),
+    );
     local.block_on(&runtime, async {
         for t in search_tasks {
             match t.await {
@@ -236,10 +254,12 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
                     totals.commands += s.counters.commands;
                     totals.held += s.counters.held;
                     totals.released_on_timeout += s.counters.released_on_timeout;
+                    totals.rejected_assignments += s.counters.rejected_assignments;
                     totals.malformed_messages += s.malformed_messages;
                     totals.write_errors += s.write_errors;
                 }
                 Ok(Err(e)) => node_errors.push(format!("search node: {e}")),
+                Err(e) if e.is_cancelled() => {}
                 Err(e) => node_errors.push(format!("search node task: {e}")),
             }
         }
@@ -251,16 +271,23 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
                     totals.incomplete_moves += s.incomplete_moves;
                     totals.short_evaluations += s.short_evaluations;
                     totals.rejected_neighbour_states += s.rejected_neighbour_states;
+                    for (k, v) in s.rejected_by_kind {
+                        *totals
+                            .rejected_neighbour_states_by_kind
+                            .entry(k)
+                            .or_default() += v;
+                    }
                     totals.malformed_messages += s.malformed_messages;
                     totals.write_errors += s.write_errors;
                 }
                 Ok(Err(e)) => node_errors.push(format!("adapter node: {e}")),
+                Err(e) if e.is_cancelled() => {}
                 Err(e) => node_errors.push(format!("adapter node task: {e}")),
             }
         }
     });
-    for mut c in children {
-        stop_child(&mut c);
+    for c in robots.children.iter_mut().flatten() {
+        stop_child(c);
     }
     let sim_summary = match sim.join() {
         Ok(Ok(s)) => Some(s),
@@ -274,6 +301,9 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
         }
     };
     let monitor = monitor_result?;
+    let (robots_lost, robots_rejoined) = sim_summary.as_ref().map_or_else(Default::default, |s| {
+        (s.robots_lost.clone(), s.robots_returned.clone())
+    });
     let report = LaunchReport {
         processes: options.processes,
         robots: n,
@@ -288,6 +318,14 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
         nodes_total: (options.processes == Processes::One).then_some(totals),
         ignored_monitor_messages: monitor.ignored.values().sum(),
         ignored_by_kind: monitor.ignored,
+        robots_lost,
+        robots_rejoined,
+        iterations_missing_robots: monitor.missing_robots,
+        fault_injection: fault_plan.map(|p| FaultReport {
+            spec: p.spec(),
+            robots: p.robots().to_vec(),
+            events: p.events,
+        }),
     };
     crate::experiment::record::write_atomic(
         &options.out.join("launch.json"),
@@ -304,10 +342,103 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
 /// The simulator node's thread and what it returns.
 type SimThread = std::thread::JoinHandle<Result<epuck_sim::node::Summary, shared::DdsError>>;
 
+type NodeTask<S> = tokio::task::JoinHandle<Result<S, shared::DdsError>>;
+
+/// The robots' nodes, wherever they run, so that faults can kill and restart them.
+struct RobotNodes<'a> {
+    config: &'a ExperimentConfig,
+    domain_id: u16,
+    options: &'a LaunchOptions,
+    context: Context,
+    stop: watch::Receiver<bool>,
+    /// One process: every search and adapter task ever started (killed ones end cancelled).
+    search_tasks: Vec<NodeTask<epuck_search::node::dds::Summary>>,
+    adapter_tasks: Vec<NodeTask<pso_adapter::node::dds::Summary>>,
+    /// One process: robot i's running tasks.
+    running: Vec<Option<(tokio::task::AbortHandle, tokio::task::AbortHandle)>>,
+    /// Per robot: robot i's process.
+    children: Vec<Option<Child>>,
+    /// Per robot: processes killed by fault injection, reaped.
+    ended: Vec<std::process::ExitStatus>,
+}
+
+impl RobotNodes<'_> {
+    /// Start robot `i`'s nodes (inside the launcher's `LocalSet` in one-process mode).
+    fn start(&mut self, i: usize) -> Result<()> {
+        let o = self.options;
+        match o.processes {
+            Processes::One => {
+                let s = plan::search_settings(
+                    self.config,
+                    i,
+                    self.domain_id,
+                    o.robot.parameter_services,
+                    true,
+                )?;
+                let a = plan::adapter_settings(
+                    self.config,
+                    i,
+                    self.domain_id,
+                    true,
+                    o.robot.neighbour_timeout_s,
+                )?;
+                let search = tokio::task::spawn_local(epuck_search::node::dds::run(
+                    self.context.clone(),
+                    s,
+                    self.stop.clone(),
+                ));
+                let adapter = tokio::task::spawn_local(pso_adapter::node::dds::run(
+                    self.context.clone(),
+                    a,
+                    self.stop.clone(),
+                ));
+                self.running[i] = Some((search.abort_handle(), adapter.abort_handle()));
+                self.search_tasks.push(search);
+                self.adapter_tasks.push(adapter);
+            }
+            Processes::PerRobot => {
+                let exe = std::env::current_exe().context("locating the swarm executable")?;
+                let config_file = o.out.join(RunRecorder::CONFIG_TOML);
+                let logs = o.out.join("logs");
+                self.children[i] = Some(spawn_robot(&exe, &config_file, i, &logs, o.robot)?);
+            }
+        }
+        Ok(())
+    }
+
+    /// Kill robot `i` without warning: SIGKILL of its process, or its nodes' tasks ended
+    /// (their DDS endpoints go with them, as a crashed node's would).
+    fn kill(&mut self, i: usize) {
+        if let Some((search, adapter)) = self.running[i].take() {
+            search.abort();
+            adapter.abort();
+        }
+        if let Some(mut c) = self.children[i].take() {
+            let _ = c.kill();
+            if let Ok(status) = c.wait() {
+                self.ended.push(status);
+            }
+        }
+    }
+
+    fn apply(&mut self, action: &FaultAction) -> Result<()> {
+        match action {
+            FaultAction::Kill(robots) => robots.iter().for_each(|&i| self.kill(i)),
+            FaultAction::Restart(robots) => {
+                for &i in robots {
+                    self.start(i)?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
 struct Watched {
     completed: u64,
     interrupted: bool,
     ignored: std::collections::BTreeMap<&'static str, u64>,
+    missing_robots: u64,
 }
 
 /// The launcher's node: progress and records until every iteration is in, the simulator
@@ -323,6 +454,8 @@ async fn watch_run(
     sim: &SimThread,
     interrupted: &AtomicBool,
     started: Instant,
+    robots: &mut RobotNodes<'_>,
+    mut faults: Option<&mut FaultPlan>,
 ) -> Result<Watched> {
     /// After the simulator stops, how long to wait for the last particle states.
     const GRACE: Duration = Duration::from_secs(10);
@@ -338,8 +471,16 @@ async fn watch_run(
     let status = shared::subscription::<SwarmStatus>(&mut node, "/swarm", "status", &qos)?;
     let (ns, base) = pso_adapter::node::NEIGHBOURHOOD_TOPIC;
     let states = shared::subscription::<ParticleState>(&mut node, ns, base, &qos)?;
+    let (gone_ns, gone_base) = epuck_interfaces::naming::UNRESPONSIVE_TOPIC;
+    let unresponsive = shared::subscription::<UnresponsiveRobots>(
+        &mut node,
+        gone_ns,
+        gone_base,
+        &shared::latched(),
+    )?;
     let mut status_stream = Box::pin(status.async_stream());
     let mut state_stream = Box::pin(states.async_stream());
+    let mut unresponsive_stream = Box::pin(unresponsive.async_stream());
     let mut monitor = Monitor::new(config.clone());
     let mut ignored = std::collections::BTreeMap::<&'static str, u64>::new();
     let mut sim_done_at: Option<Instant> = None;
@@ -348,7 +489,23 @@ async fn watch_run(
     loop {
         tokio::select! {
             item = status_stream.next() => match item {
-                Some(Ok((s, _))) => monitor.on_status(&s),
+                Some(Ok((s, _))) => {
+                    monitor.on_status(&s);
+                    if let Some(plan) = faults.as_deref_mut()
+                        && let Some(action) = plan.due(s.sim_time_s, s.iteration)
+                    {
+                        println_above(bar, format!(
+                            "swarm launch: fault injection at sim {:.1} s (iteration {}): {action:?}",
+                            s.sim_time_s, s.iteration
+                        ));
+                        robots.apply(&action)?;
+                    }
+                }
+                Some(Err(_)) => *ignored.entry("undecodable").or_default() += 1,
+                None => break,
+            },
+            item = unresponsive_stream.next() => match item {
+                Some(Ok((m, _))) => monitor.on_unresponsive(&m),
                 Some(Err(_)) => *ignored.entry("undecodable").or_default() += 1,
                 None => break,
             },
@@ -387,31 +544,20 @@ async fn watch_run(
             }
         }
         for outcome in monitor.take_ready() {
-            let row = IterationRow::new(&outcome, config);
-            recorder.append(&row)?;
-            summary.completed_iterations = outcome.iteration + 1;
-            summary.complete = summary.completed_iterations == config.iterations;
-            summary.wall_time_s = started.elapsed().as_secs_f64();
-            recorder.write_summary(summary)?;
-            bar.inc(1);
-            if !quiet {
-                println_above(
-                    bar,
-                    format!(
-                        "iteration {:>3}: fitness {:.4} (pbest {:.4}), targets found {} / {}, {:.1}x real time",
-                        row.iteration,
-                        row.new_fitness_mean,
-                        row.pbest_fitness_mean,
-                        row.new_targets_found,
-                        row.pbest_targets_found,
-                        monitor.last_status().map_or(0.0, |s| s.real_time_factor)
-                    ),
-                );
-            }
+            record_row(
+                &outcome, config, recorder, summary, bar, quiet, &monitor, started,
+            )?;
         }
-        if monitor.completed() >= total {
+        if monitor.resolved() >= total {
             break;
         }
+    }
+    // Iterations some robots never reported (lost robots, a run cut short): written with
+    // the robots that did.
+    for outcome in monitor.take_remaining() {
+        record_row(
+            &outcome, config, recorder, summary, bar, quiet, &monitor, started,
+        )?;
     }
     summary.wall_time_s = started.elapsed().as_secs_f64();
     let interrupted = interrupted.load(Ordering::Relaxed);
@@ -431,7 +577,49 @@ async fn watch_run(
         completed: monitor.completed(),
         interrupted,
         ignored,
+        missing_robots: monitor.rows_missing_robots(),
     })
+}
+
+/// Append one row to `iterations.csv`, update the summary and show it.
+#[allow(clippy::too_many_arguments)]
+fn record_row(
+    outcome: &crate::experiment::IterationOutcome,
+    config: &ExperimentConfig,
+    recorder: &mut RunRecorder,
+    summary: &mut Summary,
+    bar: &ProgressBar,
+    quiet: bool,
+    monitor: &Monitor,
+    started: Instant,
+) -> Result<()> {
+    let row = IterationRow::new(outcome, config);
+    recorder.append(&row)?;
+    summary.completed_iterations += 1;
+    summary.complete = summary.completed_iterations == config.iterations;
+    summary.wall_time_s = started.elapsed().as_secs_f64();
+    recorder.write_summary(summary)?;
+    bar.inc(1);
+    if !quiet {
+        let of = if row.robots < config.world.robots {
+            format!(", {} of {} robots", row.robots, config.world.robots)
+        } else {
+            String::new()
+        };
+        println_above(
+            bar,
+            format!(
+                "iteration {:>3}: fitness {:.4} (pbest {:.4}), targets found {} / {}, {:.1}x real time{of}",
+                row.iteration,
+                row.new_fitness_mean,
+                row.pbest_fitness_mean,
+                row.new_targets_found,
+                row.pbest_targets_found,
+                monitor.last_status().map_or(0.0, |s| s.real_time_factor)
+            ),
+        );
+    }
+    Ok(())
 }
 
 fn spawn_robot(
@@ -442,8 +630,13 @@ fn spawn_robot(
     robot: RobotOptions,
 ) -> Result<Child> {
     let log = logs.join(format!("robot_{i}.log"));
-    let file =
-        std::fs::File::create(&log).with_context(|| format!("creating {}", log.display()))?;
+    // Appended to: a robot restarted by fault injection continues its log (`--force`
+    // removes old logs, so a new run starts with none).
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&log)
+        .with_context(|| format!("opening {}", log.display()))?;
     let err = file.try_clone()?;
     let mut command = Command::new(exe);
     command

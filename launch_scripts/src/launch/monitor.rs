@@ -1,10 +1,17 @@
 //! What the launcher learns from the topics, turned into the in-process run's records:
 //! group fitness per evaluation from `/swarm/status`, individual fitness and particles from
 //! `/swarm/particle_states`. Pure: the DDS part only feeds it.
+//!
+//! An iteration becomes a row once every robot's state for it is in, or once every robot
+//! the simulator still waits for (not on `/swarm/unresponsive_robots`) has sent its state,
+//! or, at the latest, once the simulator is in the second evaluation of the next iteration
+//! (by then a live robot's state is long in: robots send it at the iteration's end). The
+//! row then holds the robots that took part (`robots` column); at the end of the run the
+//! iterations still open are written the same way ([`Monitor::take_remaining`]).
 
 use std::collections::BTreeMap;
 
-use epuck_interfaces::msg::epuck::{ParticleState, SwarmStatus};
+use epuck_interfaces::msg::epuck::{ParticleState, SwarmStatus, UnresponsiveRobots};
 use epuck_search::SearchParams;
 use pso_adapter::{EvaluationKind, check_shared_state, check_unit_fitness};
 
@@ -69,7 +76,11 @@ pub struct Monitor {
     found_before: BTreeMap<u64, u64>,
     states: BTreeMap<u64, BTreeMap<u32, ParticleState>>,
     next: u64,
+    rows: u64,
+    rows_missing_robots: u64,
     last_status: Option<SwarmStatus>,
+    /// The simulator's latest set of robots it no longer waits for.
+    unresponsive: std::collections::BTreeSet<u32>,
 }
 
 impl Monitor {
@@ -79,8 +90,23 @@ impl Monitor {
             found_before: BTreeMap::new(),
             states: BTreeMap::new(),
             next: 0,
+            rows: 0,
+            rows_missing_robots: 0,
             last_status: None,
+            unresponsive: Default::default(),
         }
+    }
+
+    /// The simulator's set of robots it no longer waits for (ids outside the swarm are
+    /// dropped).
+    pub fn on_unresponsive(&mut self, m: &UnresponsiveRobots) {
+        let n = self.config.world.robots;
+        self.unresponsive = m
+            .robots
+            .iter()
+            .copied()
+            .filter(|&r| (r as usize) < n)
+            .collect();
     }
 
     pub fn last_status(&self) -> Option<&SwarmStatus> {
@@ -89,6 +115,17 @@ impl Monitor {
 
     /// Iterations turned into rows so far.
     pub fn completed(&self) -> u64 {
+        self.rows
+    }
+
+    /// Rows written with fewer robots than the swarm.
+    pub fn rows_missing_robots(&self) -> u64 {
+        self.rows_missing_robots
+    }
+
+    /// Iterations dealt with so far: turned into rows, or passed over because no robot's
+    /// state for them came.
+    pub fn resolved(&self) -> u64 {
         self.next
     }
 
@@ -139,14 +176,22 @@ impl Monitor {
         Ok(())
     }
 
-    /// The iterations that are complete (every robot's state and both evaluations' group
-    /// fitness known), in order.
+    /// The iterations that are complete (see the module doc), in order.
     pub fn take_ready(&mut self) -> Vec<IterationOutcome> {
+        self.take(false)
+    }
+
+    /// At the end of the run: every open iteration whose group fitness is known and that
+    /// has at least one robot's state, in order (a row says how many robots took part).
+    pub fn take_remaining(&mut self) -> Vec<IterationOutcome> {
+        self.take(true)
+    }
+
+    fn take(&mut self, at_end: bool) -> Vec<IterationOutcome> {
         let mut out = Vec::new();
         let n = self.config.world.robots;
-        while let Some(states) = self.states.get(&self.next)
-            && states.len() == n
-        {
+        let total = self.config.iterations as u64;
+        while self.next < total {
             let e = PER_ITERATION * self.next;
             let (Some(&b0), Some(&b1), Some(&b2)) = (
                 self.found_before.get(&e),
@@ -155,12 +200,29 @@ impl Monitor {
             ) else {
                 break;
             };
+            let states = self.states.get(&self.next);
+            let got = states.map_or(0, BTreeMap::len);
+            let awaited_in = states.is_some_and(|m| {
+                (0..n as u32).all(|r| m.contains_key(&r) || self.unresponsive.contains(&r))
+            });
+            let swarm_moved_on = self.found_before.contains_key(&(e + PER_ITERATION + 1));
+            let ready = got == n || (got > 0 && (awaited_in || swarm_moved_on || at_end));
+            if !ready {
+                if got == 0 && (swarm_moved_on || at_end) {
+                    // Nobody's state for this iteration: no row can be made.
+                    self.next += 1;
+                    continue;
+                }
+                break;
+            }
             let Some(states) = self.states.remove(&self.next) else {
                 break;
             };
             out.push(self.outcome(self.next, &states, [b0, b1, b2]));
             self.found_before.retain(|&k, _| k >= e + 2);
             self.next += 1;
+            self.rows += 1;
+            self.rows_missing_robots += u64::from(got < n);
         }
         out
     }
@@ -172,7 +234,8 @@ impl Monitor {
         found_before: [u64; 3],
     ) -> IterationOutcome {
         let states: Vec<&ParticleState> = states.values().collect();
-        // The in-process run's rule (`Swarm::best_particle`).
+        // The in-process run's rule (`Swarm::best_particle`), over the robots that took
+        // part; reported as the robot's id.
         let best = pso_adapter::best_index(
             states
                 .iter()
@@ -213,7 +276,7 @@ impl Monitor {
                 rejected_samples: 0,
             },
             new_position_params: params,
-            best_particle: best,
+            best_particle: states[best].robot_id as usize,
             best_personal_best_fitness: states[best].personal_best_fitness,
             sim_time_s: steps as f64 * self.config.world.control_step_s,
         }
@@ -294,6 +357,55 @@ mod tests {
         assert_eq!(m.on_state(&state(0, 0, 0.3)), Err(Ignored::OutOfRun(0)));
         assert_eq!(m.on_state(&state(0, 2, 0.3)), Err(Ignored::OutOfRun(2)));
         assert_eq!(m.on_state(&state(5, 1, 0.3)), Err(Ignored::UnknownRobot(5)));
+    }
+
+    /// Issue #10: robots lost. An iteration becomes a row with the robots that reported once
+    /// every robot still waited for is in, or once the swarm is in the next iteration's
+    /// second evaluation, or at the end; the best particle is named by robot id.
+    #[test]
+    fn rows_hold_the_robots_that_took_part() {
+        let mut c = config();
+        c.world.robots = 3;
+        c.iterations = 3;
+        let mut m = Monitor::new(c);
+        for (it, ev, total) in [(0, 0, 0), (0, 1, 2), (1, 0, 4)] {
+            m.on_status(&status(it, ev, total, 0));
+        }
+        m.on_state(&state(0, 0, 0.3)).unwrap();
+        m.on_state(&state(2, 0, 0.6)).unwrap();
+        assert!(m.take_ready().is_empty(), "robot 1 still awaited");
+        m.on_unresponsive(&UnresponsiveRobots {
+            robots: vec![1, 77],
+            ..Default::default()
+        });
+        let rows = m.take_ready();
+        assert_eq!(rows.len(), 1);
+        assert_eq!(rows[0].personal_best.individual, [0.3, 0.6]);
+        assert_eq!(
+            rows[0].best_particle, 2,
+            "robot id, not index among the present"
+        );
+        // Iteration 1: robot 1 is back in the simulator's eyes but sends nothing; the row
+        // is made once the swarm is in iteration 2's second evaluation.
+        m.on_unresponsive(&UnresponsiveRobots::default());
+        m.on_state(&state(0, 1, 0.3)).unwrap();
+        m.on_state(&state(2, 1, 0.3)).unwrap();
+        m.on_status(&status(1, 1, 6, 0));
+        m.on_status(&status(2, 0, 8, 0));
+        assert!(m.take_ready().is_empty());
+        m.on_status(&status(2, 1, 9, 0));
+        assert_eq!(m.take_ready().len(), 1);
+        // Iteration 2: the run ends with one state in.
+        m.on_state(&state(1, 2, 0.2)).unwrap();
+        m.on_status(&status(3, 0, 10, 0));
+        assert!(m.take_ready().is_empty());
+        let last = m.take_remaining();
+        assert_eq!(last.len(), 1);
+        assert_eq!(last[0].personal_best.individual, [0.2]);
+        assert_eq!(
+            (m.completed(), m.resolved(), m.rows_missing_robots()),
+            (3, 3, 3)
+        );
     }
 
     #[test]

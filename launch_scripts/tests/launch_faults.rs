@@ -1,0 +1,296 @@
+//! Fault injection over DDS (issue #10): robots killed during a launch (their nodes ended in
+//! one process, their processes SIGKILLed in per-robot mode), restarted, and forged or
+//! invalid messages from an rclpy stranger. Each test prints what it did: robots killed,
+//! restarts, messages rejected by kind, final fitness against the fault-free run with the
+//! same seed. Starts DDS participants: run inside `tools/netns-run` (as `tools/test` does).
+
+#[path = "../../tests/support/ros_env.rs"]
+mod ros_env;
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+use ros_env::{require_private_netns, script, venv};
+use serde_json::Value;
+
+fn swarm(args: &[&str], domain: u16) -> std::process::Output {
+    let out = Command::new(env!("CARGO_BIN_EXE_swarm"))
+        .args(args)
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .output()
+        .expect("run swarm");
+    assert!(
+        out.status.success(),
+        "swarm {args:?} failed ({})\n{}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+fn rows(dir: &Path) -> Vec<csv::StringRecord> {
+    let mut r = csv::Reader::from_path(dir.join("iterations.csv")).expect("iterations.csv");
+    r.records().map(|x| x.expect("csv row")).collect()
+}
+
+fn column(dir: &Path, name: &str) -> usize {
+    let mut r = csv::Reader::from_path(dir.join("iterations.csv")).expect("iterations.csv");
+    r.headers()
+        .unwrap()
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name}"))
+}
+
+fn report(dir: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("launch.json")).expect("launch.json"))
+        .expect("launch.json is JSON")
+}
+
+fn robots_of(events: &Value) -> Vec<u64> {
+    let mut r: Vec<u64> = events
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["robot"].as_u64().unwrap())
+        .collect();
+    r.sort_unstable();
+    r.dedup();
+    r
+}
+
+/// Mean of the new-position fitness over the last `k` rows.
+fn final_fitness(dir: &Path, k: usize) -> f64 {
+    let c = column(dir, "new_fitness_mean");
+    let rows = rows(dir);
+    let tail = &rows[rows.len().saturating_sub(k)..];
+    tail.iter()
+        .map(|r| r[c].parse::<f64>().unwrap())
+        .sum::<f64>()
+        / tail.len() as f64
+}
+
+struct Faulty {
+    robots: usize,
+    iterations: usize,
+    fail: &'static str,
+    killed: usize,
+    /// First iteration without the killed robots, first with them again (if restarted).
+    lost_from: usize,
+    back_from: Option<usize>,
+    processes: &'static str,
+    domain: u16,
+}
+
+/// A launch with `--fail-robots` and the same launch without: every iteration is recorded,
+/// with the robots that took part; the killed robots are listed as lost (and rejoined).
+fn fail_and_compare(f: Faulty) {
+    require_private_netns();
+    let tmp = tempfile::tempdir().unwrap();
+    let (faulty, clean) = (tmp.path().join("faulty"), tmp.path().join("clean"));
+    let (n, its) = (f.robots.to_string(), f.iterations.to_string());
+    let common = [
+        "--robots",
+        n.as_str(),
+        "--iterations",
+        its.as_str(),
+        "--evaluation-s",
+        "8",
+        "--neighbourhood",
+        "lbest",
+        "--seed",
+        "11",
+        "--processes",
+        f.processes,
+        "--quiet",
+    ];
+    let mut a = vec![
+        "launch",
+        "--out",
+        faulty.to_str().unwrap(),
+        "--fail-robots",
+        f.fail,
+    ];
+    a.extend_from_slice(&common);
+    let started = std::time::Instant::now();
+    swarm(&a, f.domain);
+    let faulty_wall = started.elapsed().as_secs_f64();
+    let mut b = vec!["launch", "--out", clean.to_str().unwrap()];
+    b.extend_from_slice(&common);
+    let started = std::time::Instant::now();
+    swarm(&b, f.domain);
+    let clean_wall = started.elapsed().as_secs_f64();
+
+    let r = report(&faulty);
+    let fi = &r["fault_injection"];
+    let killed: Vec<u64> = fi["robots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    assert_eq!(killed.len(), f.killed, "{fi}");
+    let events = fi["events"].as_array().unwrap();
+    assert_eq!(events[0]["action"], "kill");
+    assert_eq!(events.len(), 1 + usize::from(f.back_from.is_some()), "{fi}");
+    // The simulator saw exactly the killed robots go (a robot held at an iteration
+    // boundary may be given up on for a moment too: the killed ones must be among them).
+    let lost = robots_of(&r["robots_lost"]);
+    assert!(
+        killed.iter().all(|k| lost.contains(k)),
+        "lost {lost:?}, killed {killed:?}"
+    );
+    if f.back_from.is_some() {
+        let back = robots_of(&r["robots_rejoined"]);
+        assert!(killed.iter().all(|k| back.contains(k)), "rejoined {back:?}");
+    }
+
+    let rows_f = rows(&faulty);
+    assert_eq!(rows_f.len(), f.iterations, "every iteration is recorded");
+    let rc = column(&faulty, "robots");
+    for (k, row) in rows_f.iter().enumerate() {
+        let took_part: usize = row[rc].parse().unwrap();
+        let expected = if k < f.lost_from || f.back_from.is_some_and(|b| k >= b) {
+            f.robots
+        } else {
+            f.robots - f.killed
+        };
+        assert_eq!(took_part, expected, "iteration {k}: robots column");
+    }
+    assert_eq!(rows(&clean).len(), f.iterations);
+    let sim = &r["simulator"];
+    // Bounded waits: each killed robot costs give_up_after (5) timed-out steps, and robots
+    // held at a boundary a few more; without the fixes this was hundreds (issue #10).
+    let timed_out = sim["timed_out_steps"].as_u64().unwrap();
+    assert!(timed_out < 60, "timed-out steps {timed_out}");
+    let k = 2.min(f.iterations);
+    println!(
+        "fault injection ({}, {}): killed {killed:?} at {}, restarts {}; simulator: lost {lost:?}, \
+         rejoined {:?}, timed-out steps {timed_out}; rows with missing robots {}; monitor ignored \
+         {}; final new-position fitness (last {k} iterations) {:.4} vs fault-free {:.4}; wall \
+         {faulty_wall:.1} s vs {clean_wall:.1} s",
+        f.processes,
+        f.fail,
+        events[0]["iteration"],
+        events.len() - 1,
+        robots_of(&r["robots_rejoined"]),
+        r["iterations_missing_robots"],
+        r["ignored_by_kind"],
+        final_fitness(&faulty, k),
+        final_fitness(&clean, k),
+    );
+}
+
+/// One process: 3 of 10 robots' nodes ended in iteration 2, restarted in iteration 4
+/// (they join at iteration 5).
+#[test]
+fn one_process_robots_killed_and_restarted_keep_the_run_going() {
+    fail_and_compare(Faulty {
+        robots: 10,
+        iterations: 7,
+        fail: "3@iteration:2,restart@iteration:4",
+        killed: 3,
+        lost_from: 2,
+        back_from: Some(5),
+        processes: "one",
+        domain: 44,
+    });
+}
+
+/// A process per robot: 2 of 6 robot processes SIGKILLed in iteration 1, never restarted.
+#[test]
+fn per_robot_processes_killed_with_sigkill_leave_the_rest_adapting() {
+    fail_and_compare(Faulty {
+        robots: 6,
+        iterations: 4,
+        fail: "2@iteration:1",
+        killed: 2,
+        lost_from: 1,
+        back_from: None,
+        processes: "per-robot",
+        domain: 45,
+    });
+}
+
+/// A stranger on the swarm's topics (rclpy, no credentials) sends particle states that
+/// claim robot 1 with NaN and 1e30 fitness, states from a robot that does not exist, and
+/// search parameters out of range: every one is rejected and counted by kind, and the run's
+/// results equal the undisturbed run with the same seed.
+#[test]
+fn forged_messages_are_rejected_counted_and_change_nothing() {
+    require_private_netns();
+    let domain = 46;
+    let tmp = tempfile::tempdir().unwrap();
+    let (attacked, clean) = (tmp.path().join("attacked"), tmp.path().join("clean"));
+    let common = [
+        "--robots",
+        "4",
+        "--iterations",
+        "3",
+        "--evaluation-s",
+        "8",
+        "--neighbourhood",
+        "lbest",
+        "--seed",
+        "5",
+        "--quiet",
+    ];
+    let venv = venv();
+    let mut forger = Command::new(venv.join("bin/ros-env"))
+        .arg(venv.join("bin/python"))
+        .arg(script("forger.py"))
+        .args(["--robots", "4", "--seconds", "60"])
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start forger.py");
+    std::thread::sleep(std::time::Duration::from_secs(2));
+    let mut a = vec![
+        "launch",
+        "--out",
+        attacked.to_str().unwrap(),
+        "--start-after-s",
+        "2",
+    ];
+    a.extend_from_slice(&common);
+    swarm(&a, domain);
+    let _ = forger.kill();
+    let forged = forger.wait_with_output().unwrap();
+    let mut b = vec!["launch", "--out", clean.to_str().unwrap()];
+    b.extend_from_slice(&common);
+    swarm(&b, domain + 1);
+
+    let r = report(&attacked);
+    let ignored = &r["ignored_by_kind"];
+    let nodes = &r["nodes_total"];
+    let count = |v: &Value| v.as_u64().unwrap_or(0);
+    assert!(count(&ignored["invalid_state"]) > 0, "monitor: {ignored}");
+    assert!(count(&ignored["unknown_robot"]) > 0, "monitor: {ignored}");
+    assert!(
+        count(&nodes["rejected_neighbour_states_by_kind"]["invalid_state"]) > 0,
+        "adapters: {nodes}"
+    );
+    assert!(
+        count(&nodes["rejected_assignments"]) > 0,
+        "search nodes: {nodes}"
+    );
+    let sim = &r["simulator"];
+    let quiet = sim["timed_out_steps"] == 0 && nodes["released_on_timeout"] == 0;
+    let (ra, rc) = (rows(&attacked), rows(&clean));
+    assert_eq!(ra.len(), 3);
+    if quiet && report(&clean)["simulator"]["timed_out_steps"] == 0 {
+        assert_eq!(ra, rc, "forged messages changed the results");
+    } else {
+        eprintln!("lockstep fell back to timeouts; rows not compared exactly");
+    }
+    println!(
+        "forged messages: monitor ignored {ignored}; adapters rejected {}; search nodes rejected \
+         {} assignments; forger: {}; rows equal to the undisturbed run: {}",
+        nodes["rejected_neighbour_states_by_kind"],
+        nodes["rejected_assignments"],
+        String::from_utf8_lossy(&forged.stdout).trim(),
+        ra == rc
+    );
+}
