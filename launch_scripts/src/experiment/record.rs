@@ -5,6 +5,7 @@
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use anyhow::{Context, Result};
 use epuck_search::SearchParams;
@@ -129,13 +130,21 @@ impl Summary {
 
 /// Writes `path` atomically: a temporary file in the same directory, fsync, rename. On any
 /// error (a full disk, a read-only directory) the temporary file is removed, `path` is left
-/// as it was, and the error names `path`.
+/// as it was, and the error names `path`. The temporary's name is unique to the process and
+/// the call, so writers of the same file (the shards of a grid starting together, each
+/// writing its `grid.json`) do not rename one another's temporary away.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    static CALLS: AtomicU64 = AtomicU64::new(0);
     let dir = path.parent().unwrap_or(Path::new("."));
     let name = path
         .file_name()
         .with_context(|| format!("{} is not a file path", path.display()))?;
-    let tmp = dir.join(format!(".{}.tmp", name.to_string_lossy()));
+    let tmp = dir.join(format!(
+        ".{}.{}.{}.tmp",
+        name.to_string_lossy(),
+        std::process::id(),
+        CALLS.fetch_add(1, Ordering::Relaxed)
+    ));
     let written = (|| -> std::io::Result<()> {
         let mut f = File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -271,5 +280,29 @@ mod tests {
         // A directory that does not exist: named too.
         let e = write_atomic(&dir.path().join("no/such/x.json"), b"{}").unwrap_err();
         assert!(format!("{e:#}").contains("no/such/x.json"), "{e:#}");
+    }
+
+    /// Shards of a SLURM array start together and each writes the grid's `grid.json`; with
+    /// one temporary name per file, one writer's rename took the other's temporary away
+    /// ("writing grid.json: No such file or directory").
+    #[test]
+    fn concurrent_atomic_writes_of_one_file_all_succeed() {
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("grid.json");
+        std::thread::scope(|s| {
+            for _ in 0..8 {
+                s.spawn(|| {
+                    for _ in 0..200 {
+                        write_atomic(&target, b"{\"same\": true}").unwrap();
+                    }
+                });
+            }
+        });
+        assert_eq!(fs::read(&target).unwrap(), b"{\"same\": true}");
+        let left: Vec<_> = fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(left, ["grid.json"], "{left:?}");
     }
 }
