@@ -179,6 +179,30 @@ fn bad_input_is_a_clear_error_not_a_panic() {
             "model.controller.shared_intensity = step_mean runs in process only",
         ),
         (
+            vec![
+                "launch",
+                "--robots",
+                "6",
+                "--fail-robots",
+                "7@iteration:1",
+                "--out",
+                out,
+            ],
+            "cannot kill 7 of 6 robots",
+        ),
+        (
+            vec![
+                "launch",
+                "--iterations",
+                "4",
+                "--fail-robots",
+                "2@iteration:1,restart@iteration:9",
+                "--out",
+                out,
+            ],
+            "iteration 9 is not in a run of 4 iterations",
+        ),
+        (
             vec!["reproduce", "--runs", "1000000000000", "--out", out],
             "runs must be between 1 and 100000",
         ),

@@ -2,42 +2,18 @@
 //! rclpy echoing the adapters' neighbourhood topic. Starts DDS participants: run inside
 //! `tools/netns-run` (as `tools/test` does).
 
+#[path = "support/launch_run.rs"]
+mod launch_run;
 #[path = "../../tests/support/ros_env.rs"]
 mod ros_env;
 
 use std::io::{BufRead, BufReader};
-use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
+use launch_run::{report, rows, swarm};
 use ros_env::{require_private_netns, script, venv};
 use serde_json::Value;
-
-fn swarm(args: &[&str], domain: u16) -> std::process::Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_swarm"))
-        .args(args)
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .output()
-        .expect("run swarm");
-    assert!(
-        out.status.success(),
-        "swarm {args:?} failed ({})\n{}\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
-fn rows(dir: &Path) -> Vec<csv::StringRecord> {
-    let mut r = csv::Reader::from_path(dir.join("iterations.csv")).expect("iterations.csv");
-    r.records().map(|x| x.expect("csv row")).collect()
-}
-
-fn report(dir: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("launch.json")).expect("launch.json"))
-        .expect("launch.json is JSON")
-}
 
 /// Welch's t-test from means and standard errors (two-sided p), for the fallback below.
 fn welch_p(m1: f64, se1: f64, m2: f64, se2: f64, n: f64) -> f64 {

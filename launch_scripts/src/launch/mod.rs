@@ -139,6 +139,19 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
     // refused start leaves nothing behind (no directory that then needs --force).
     let one_process = options.processes == Processes::One;
     let sim_settings = plan::sim_settings(config, domain_id, options.stepping, one_process)?;
+    let mut fault_plan = match options.fail_robots {
+        Some(spec) => Some(
+            FaultPlan::new(
+                spec,
+                config.world.robots,
+                config.iterations as u64,
+                config.steps_per_iteration() as f64 * config.world.control_step_s,
+                config.seed,
+            )
+            .map_err(anyhow::Error::msg)?,
+        ),
+        None => None,
+    };
     let context = Context::with_options(ContextOptions::new().domain_id(domain_id))
         .map_err(|e| anyhow::anyhow!("create DDS participant: {e:?}"))?;
     let mut recorder = RunRecorder::create(&options.out, config, options.force)?;
@@ -182,19 +195,6 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
         .build()
         .context("tokio runtime")?;
     let local = tokio::task::LocalSet::new();
-    let mut fault_plan = match options.fail_robots {
-        Some(spec) => Some(
-            FaultPlan::new(
-                spec,
-                n,
-                config.iterations as u64,
-                config.steps_per_iteration() as f64 * config.world.control_step_s,
-                config.seed,
-            )
-            .map_err(anyhow::Error::msg)?,
-        ),
-        None => None,
-    };
     let mut robots = RobotNodes {
         config,
         domain_id,
