@@ -123,6 +123,8 @@ fn bad_input_is_a_clear_error_not_a_panic() {
         "[model.controller]\nshared_intensity = \"step_mean\"\n",
     )
     .unwrap();
+    let asynchronous = dir.path().join("async.toml");
+    std::fs::write(&asynchronous, "[pso]\nsynchrony = \"asynchronous\"\n").unwrap();
     let long = dir.path().join("long.toml");
     std::fs::write(&long, "[param_ranges]\nstep_size_m = [0.1, 0.5, 1.0]\n").unwrap();
     let out = dir.path().join("x");
@@ -177,6 +179,16 @@ fn bad_input_is_a_clear_error_not_a_panic() {
         (
             vec!["launch", "--config", shared.to_str().unwrap(), "--out", out],
             "model.controller.shared_intensity = step_mean runs in process only",
+        ),
+        (
+            vec![
+                "adapt",
+                "--config",
+                asynchronous.to_str().unwrap(),
+                "--out",
+                out,
+            ],
+            "pso.synchrony: asynchronous runs over DDS only",
         ),
         (
             vec![

@@ -16,7 +16,7 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::{FitnessMeter, Neighbourhood, Particle, ParticleState, PsoError, PsoParams};
-use epuck_interfaces::config::EvaluationOrder;
+use epuck_interfaces::config::{EvaluationOrder, Synchrony};
 
 /// Timing and normalisation of one robot's adaptation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -186,6 +186,8 @@ pub struct RobotAdapter<R> {
     received: BTreeMap<u64, BTreeMap<usize, ParticleState>>,
     /// Neighbours known to be gone ([`Self::set_unresponsive`]): not waited for.
     unresponsive: BTreeSet<usize>,
+    /// [`Synchrony::Asynchronous`]: each neighbour's latest state and its iteration.
+    latest: BTreeMap<usize, (u64, ParticleState)>,
     /// Neighbours that were unresponsive at some time during the current iteration: not
     /// waited for at its end either (a robot restarted meanwhile joins at the next
     /// boundary, so it has no state for this iteration).
@@ -241,6 +243,7 @@ impl<R: Rng> RobotAdapter<R> {
             received: BTreeMap::new(),
             unresponsive: BTreeSet::new(),
             absent_this_iteration: BTreeSet::new(),
+            latest: BTreeMap::new(),
         };
         let first = adapter.start(adapter.order()[0], now_s);
         Ok((adapter, first))
@@ -444,6 +447,30 @@ impl<R: Rng> RobotAdapter<R> {
         if !self.neighbours.contains(&msg.robot_id) {
             return Err(Rejected::NotANeighbour(msg.robot_id));
         }
+        if self.pso.synchrony == Synchrony::Asynchronous {
+            msg.state
+                .check(self.particle.dimensions())
+                .map_err(Rejected::Invalid)?;
+            // The latest state of each neighbour; an older one (a late delivery) or a
+            // second for the same iteration is refused.
+            if let Some(&(held, _)) = self.latest.get(&msg.robot_id)
+                && msg.iteration <= held
+            {
+                return Err(if msg.iteration == held {
+                    Rejected::Duplicate {
+                        robot: msg.robot_id,
+                        iteration: msg.iteration,
+                    }
+                } else {
+                    Rejected::WrongIteration {
+                        got: msg.iteration,
+                        current: held,
+                    }
+                });
+            }
+            self.latest.insert(msg.robot_id, (msg.iteration, msg.state));
+            return Ok(Vec::new());
+        }
         if msg.iteration < self.iteration || msg.iteration > self.iteration + 1 {
             return Err(Rejected::WrongIteration {
                 got: msg.iteration,
@@ -471,10 +498,39 @@ impl<R: Rng> RobotAdapter<R> {
         self.try_move(now_s, true)
     }
 
+    /// [`Synchrony::Asynchronous`]: move now with each neighbour's latest state heard
+    /// (neighbours not heard from yet are left out and reported as missing).
+    fn move_with_latest(&mut self, since_s: f64) -> Vec<AdapterAction> {
+        let missing: Vec<usize> = self
+            .neighbours
+            .iter()
+            .copied()
+            .filter(|j| !self.latest.contains_key(j))
+            .collect();
+        let ordered = self
+            .neighbours
+            .iter()
+            .filter_map(|j| self.latest.get(j).map(|(_, s)| s));
+        // Cannot fail: see `try_move`.
+        let _ = self
+            .particle
+            .update_from_neighbours(ordered, &self.pso, &mut self.rng);
+        let moved = AdapterAction::Moved {
+            iteration: self.iteration,
+            missing,
+        };
+        self.iteration += 1;
+        let first = self.order()[0];
+        vec![moved, self.start(first, since_s)]
+    }
+
     fn try_move(&mut self, now_s: f64, check_timeout: bool) -> Vec<AdapterAction> {
         let Phase::Waiting { since_s } = self.phase else {
             return Vec::new();
         };
+        if self.pso.synchrony == Synchrony::Asynchronous {
+            return self.move_with_latest(since_s);
+        }
         let got = self.received.get(&self.iteration);
         let missing: Vec<usize> = self
             .neighbours

@@ -438,6 +438,44 @@ fn a_joining_robot_starts_measuring_at_the_next_iteration_boundary() {
     );
 }
 
+/// `pso.synchrony = asynchronous`: a robot never waits at the end of its iteration; it
+/// moves with each neighbour's latest state, whatever its iteration, and keeps only the
+/// newest state of each.
+#[test]
+fn an_asynchronous_robot_moves_at_once_with_the_latest_states() {
+    let pso = PsoParams {
+        synchrony: epuck_interfaces::config::Synchrony::Asynchronous,
+        ..PsoParams::default()
+    };
+    let (mut a, _) =
+        RobotAdapter::new(0, 5, Neighbourhood::LBEST, pso, config(1.0), rng(0), 0.0).unwrap();
+    // Robot 1 is two iterations ahead; robot 4 not heard yet.
+    a.on_neighbour(0.0, broadcast_like(1, 2)).unwrap();
+    assert!(matches!(
+        a.on_neighbour(0.0, broadcast_like(1, 1)),
+        Err(Rejected::WrongIteration { got: 1, current: 2 })
+    ));
+    assert!(matches!(
+        a.on_neighbour(0.0, broadcast_like(1, 2)),
+        Err(Rejected::Duplicate { .. })
+    ));
+    let mut t = 0.0;
+    let mut moved = None;
+    while moved.is_none() {
+        t += DT;
+        moved = a.on_sample(t, 50.0).into_iter().find_map(|x| match x {
+            AdapterAction::Moved { iteration, missing } => Some((iteration, missing)),
+            _ => None,
+        });
+    }
+    assert_eq!(
+        moved,
+        Some((0, vec![4])),
+        "moved at its own boundary, without robot 4"
+    );
+    assert_eq!(a.iteration(), 1);
+}
+
 fn broadcast_like(robot_id: usize, iteration: u64) -> ParticleMessage {
     let (a, _) = RobotAdapter::new(
         robot_id,

@@ -35,7 +35,7 @@ pub use model::{
     Strategy, TurnPrecision,
 };
 pub use neighbourhood::Neighbourhood;
-pub use pso::{EvaluationOrder, FirstIteration, PsoParams};
+pub use pso::{EvaluationOrder, FirstIteration, PsoParams, Synchrony};
 pub use scenario::{BetweenEvaluations, Scenario, ScenarioPhase};
 pub use search::{PARAM_COUNT, PARAM_NAMES, ParamError, ParamRanges, SearchParams};
 pub use world::{FoundMeasuredFrom, IntensityCap, WorldConfig};

@@ -47,6 +47,27 @@ pub struct PsoParams {
     /// How iteration 0 counts its two evaluations, which both run the initial position
     /// (the personal best is the initial position until it has been evaluated).
     pub first_iteration: FirstIteration,
+    /// Whether a robot waits for its neighbours' states at the end of an iteration (the
+    /// paper's synchronous PSO: "we assume all robots are synchronized in their evaluation
+    /// here, something which might not necessarily be possible on real multi-robot
+    /// systems", §4.1) or moves at once with the latest it has heard.
+    pub synchrony: Synchrony,
+}
+
+/// When a particle moves ([`PsoParams::synchrony`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Synchrony {
+    /// At the end of its iteration, once every neighbour's state for that iteration is in
+    /// (or the neighbour timeout passed, or the neighbour is known to be gone): default, the
+    /// paper's synchronous PSO (§4.1).
+    #[default]
+    Synchronous,
+    /// At the end of its iteration at once, with each neighbour's latest state heard, of
+    /// whatever iteration (none yet: that neighbour is left out). Runs in the PSO adapter
+    /// nodes (`swarm launch`); the in-process driver refuses it until it has robots with
+    /// clocks of their own.
+    Asynchronous,
 }
 
 /// The order of an iteration's two evaluations.
@@ -91,6 +112,7 @@ impl Default for PsoParams {
             evaluation_max: paper::PSO_UNIT_RANGE[1],
             evaluation_order: EvaluationOrder::default(),
             first_iteration: FirstIteration::default(),
+            synchrony: Synchrony::default(),
         }
     }
 }

@@ -50,6 +50,7 @@ static STOP: AtomicBool = AtomicBool::new(false);
 pub fn adapt(args: &AdaptArgs) -> Result<()> {
     let config = args.configuration()?;
     let out = args.out_dir("adapt", &config);
+    Adaptation::check(&config)?;
     let mut recorder = RunRecorder::create(&out, &config, args.force)?;
     // Ctrl-C or SIGTERM: stop after the iteration in progress and say so in summary.json
     // (a second signal exits at once).

@@ -13,7 +13,9 @@ use std::time::{Duration, Instant};
 
 use super::stats::mean_and_sem;
 use crate::seeds::{Stream, derive};
-use epuck_interfaces::config::{ConfigError, EvaluationOrder, ExperimentConfig, SharedIntensity};
+use epuck_interfaces::config::{
+    ConfigError, EvaluationOrder, ExperimentConfig, SharedIntensity, Synchrony,
+};
 
 /// Where the wall time of evaluations went (see [`Adaptation::evaluate_profiled`]).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -121,9 +123,24 @@ pub struct Adaptation {
 }
 
 impl Adaptation {
+    /// Can this driver run `config`? Its validation plus what only the DDS nodes run:
+    /// callers check before they make output directories.
+    pub fn check(config: &ExperimentConfig) -> Result<(), AdaptationError> {
+        config.validate()?;
+        if config.pso.synchrony == Synchrony::Asynchronous {
+            // All robots evaluate in lockstep here; asynchrony needs a robot per clock.
+            return Err(ConfigError::invalid(
+                "pso.synchrony",
+                "asynchronous runs over DDS only (swarm launch); the in-process driver is synchronous",
+            )
+            .into());
+        }
+        Ok(())
+    }
+
     /// Validate the configuration, place robots and targets, initialise the particles.
     pub fn new(config: ExperimentConfig) -> Result<Self, AdaptationError> {
-        config.validate()?;
+        Self::check(&config)?;
         let n = config.world.robots;
         let seed = config.seed;
         let phase = config.scenario.phase_index_at(0);

@@ -113,8 +113,7 @@ impl GridSpec {
             bail!("neighbourhoods must be unique");
         }
         for job in self.jobs() {
-            self.config(job)
-                .validate()
+            crate::experiment::Adaptation::check(&self.config(job))
                 .with_context(|| format!("configuration of {}", self.cell_name(job)))?;
         }
         Ok(())
