@@ -264,20 +264,9 @@ impl<R: Rng> RobotAdapter<R> {
         now_s: f64,
         join: JoinAt,
     ) -> Result<(Self, AdapterAction), PsoError> {
-        let (mut adapter, _) =
+        let (mut adapter, first) =
             Self::new(robot_id, swarm_size, neighbourhood, pso, config, rng, now_s)?;
-        adapter.iteration = join.iteration;
-        adapter.phase = Phase::Joining {
-            first_sample_s: join.first_sample_s,
-        };
-        let kind = adapter.order()[0];
-        let warm_up = AdapterAction::Run {
-            iteration: join.iteration,
-            evaluation: kind,
-            candidate: adapter.candidate(kind),
-            from_s: now_s,
-            until_s: Some(join.at_s),
-        };
+        let warm_up = adapter.rejoin(now_s, join).unwrap_or(first);
         Ok((adapter, warm_up))
     }
 
@@ -305,7 +294,7 @@ impl<R: Rng> RobotAdapter<R> {
 
     /// Has not yet finished an iteration (its particle is still the fresh one)?
     pub fn is_fresh(&self) -> bool {
-        self.particle.state().personal_best_evaluations == 0
+        self.particle.personal_best_evaluations() == 0
     }
 
     /// A fresh robot that learns the swarm is further on than it thought (its first
@@ -515,11 +504,19 @@ impl<R: Rng> RobotAdapter<R> {
         let _ = self
             .particle
             .update_from_neighbours(ordered, &self.pso, &mut self.rng);
+        self.next_iteration(missing, since_s)
+    }
+
+    /// After the particle moved: on to the next iteration, whose first evaluation begins at
+    /// `since_s` (the sample that ended the last one).
+    fn next_iteration(&mut self, missing: Vec<usize>, since_s: f64) -> Vec<AdapterAction> {
         let moved = AdapterAction::Moved {
             iteration: self.iteration,
             missing,
         };
         self.iteration += 1;
+        self.received.retain(|&it, _| it >= self.iteration);
+        self.absent_this_iteration = self.unresponsive.clone();
         let first = self.order()[0];
         vec![moved, self.start(first, since_s)]
     }
@@ -541,9 +538,10 @@ impl<R: Rng> RobotAdapter<R> {
         let timed_out = check_timeout
             && now_s.is_finite()
             && now_s - since_s >= self.config.neighbour_timeout_s;
+        // `absent_this_iteration` holds every neighbour unresponsive now, too.
         let awaited = missing
             .iter()
-            .any(|j| !self.unresponsive.contains(j) && !self.absent_this_iteration.contains(j));
+            .any(|j| !self.absent_this_iteration.contains(j));
         if awaited && !timed_out {
             return Vec::new();
         }
@@ -555,14 +553,6 @@ impl<R: Rng> RobotAdapter<R> {
         let _ = self
             .particle
             .update_from_neighbours(ordered, &self.pso, &mut self.rng);
-        let moved = AdapterAction::Moved {
-            iteration: self.iteration,
-            missing,
-        };
-        self.iteration += 1;
-        self.received.retain(|&it, _| it >= self.iteration);
-        self.absent_this_iteration = self.unresponsive.clone();
-        let first = self.order()[0];
-        vec![moved, self.start(first, since_s)]
+        self.next_iteration(missing, since_s)
     }
 }

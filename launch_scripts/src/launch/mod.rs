@@ -205,7 +205,6 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
         adapter_tasks: Vec::new(),
         running: vec![None; n],
         children: (0..n).map(|_| None).collect(),
-        ended: Vec::new(),
     };
     if options.processes == Processes::PerRobot {
         let logs = options.out.join("logs");
@@ -358,8 +357,6 @@ struct RobotNodes<'a> {
     running: Vec<Option<(tokio::task::AbortHandle, tokio::task::AbortHandle)>>,
     /// Per robot: robot i's process.
     children: Vec<Option<Child>>,
-    /// Per robot: processes killed by fault injection, reaped.
-    ended: Vec<std::process::ExitStatus>,
 }
 
 impl RobotNodes<'_> {
@@ -415,9 +412,7 @@ impl RobotNodes<'_> {
         }
         if let Some(mut c) = self.children[i].take() {
             let _ = c.kill();
-            if let Ok(status) = c.wait() {
-                self.ended.push(status);
-            }
+            let _ = c.wait();
         }
     }
 

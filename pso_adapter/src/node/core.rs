@@ -210,9 +210,9 @@ impl<R: Rng> AdapterCore<R> {
         let mut actions = Vec::new();
         // A fresh robot whose samples jump ahead by more than an evaluation (its first ones
         // were old: in one participant a restarted node's reader can be handed the samples
-        // a writer still holds from before it died) joins where the swarm is now.
-        if let (Some(adapter), Some((t, _))) = (self.adapter.as_ref(), previous)
-            && adapter.is_fresh()
+        // a writer still holds from before it died) joins where the swarm is now
+        // (`rejoin` does nothing unless the robot is fresh and behind).
+        if let Some((t, _)) = previous
             && now - t > self.setup.effective_evaluation_s()
             && let Some(join) = self.join_at(now)
             && let Some(adapter) = self.adapter.as_mut()
@@ -225,27 +225,21 @@ impl<R: Rng> AdapterCore<R> {
                 return Ok(Vec::new());
             };
             let s = &self.setup;
-            let (mut adapter, first) = match self.join_at(now) {
-                None => RobotAdapter::new(
-                    s.robot_id,
-                    s.swarm_size,
-                    s.neighbourhood,
-                    s.pso.clone(),
-                    s.adapter_config(),
-                    rng,
-                    now,
-                )?,
-                Some(join) => RobotAdapter::join(
-                    s.robot_id,
-                    s.swarm_size,
-                    s.neighbourhood,
-                    s.pso.clone(),
-                    s.adapter_config(),
-                    rng,
-                    now,
-                    join,
-                )?,
-            };
+            let (mut adapter, mut first) = RobotAdapter::new(
+                s.robot_id,
+                s.swarm_size,
+                s.neighbourhood,
+                s.pso.clone(),
+                s.adapter_config(),
+                rng,
+                now,
+            )?;
+            // Mid-run (a restarted or late robot): join at the next iteration boundary.
+            if let Some(join) = self.join_at(now)
+                && let Some(warm_up) = adapter.rejoin(now, join)
+            {
+                first = warm_up;
+            }
             // Nothing can be waiting yet: no actions.
             let _ = adapter.set_unresponsive(now, self.unresponsive.iter().copied());
             self.adapter = Some(adapter);
