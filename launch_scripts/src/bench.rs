@@ -51,7 +51,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     let steps = config.steps_per_evaluation();
     let mut adaptation = Adaptation::new(config.clone())?;
     // The swarm's initial particles: a spread of step sizes, ranges and arcs.
-    let params = adaptation.scale(&adaptation.swarm().evaluation_positions())?;
+    let params = adaptation.scale(&adaptation.evaluation_positions())?;
     adaptation.evaluate(&params)?;
     let (mut total, mut ctrl, mut world) = (vec![], vec![], vec![]);
     let mut found = 0;

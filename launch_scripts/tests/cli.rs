@@ -124,7 +124,15 @@ fn bad_input_is_a_clear_error_not_a_panic() {
     )
     .unwrap();
     let asynchronous = dir.path().join("async.toml");
-    std::fs::write(&asynchronous, "[pso]\nsynchrony = \"asynchronous\"\n").unwrap();
+    std::fs::write(
+        &asynchronous,
+        "between_evaluations = \"respawn\"\n[pso]\nsynchrony = \"asynchronous\"\n",
+    )
+    .unwrap();
+    let lost = dir.path().join("lost.toml");
+    std::fs::write(&lost, "[robots]\nlost = 10\nlost_at_iteration = 20\n").unwrap();
+    let all_lost = dir.path().join("all_lost.toml");
+    std::fs::write(&all_lost, "[robots]\nlost = 50\n").unwrap();
     let long = dir.path().join("long.toml");
     std::fs::write(&long, "[param_ranges]\nstep_size_m = [0.1, 0.5, 1.0]\n").unwrap();
     let out = dir.path().join("x");
@@ -188,7 +196,21 @@ fn bad_input_is_a_clear_error_not_a_panic() {
                 "--out",
                 out,
             ],
-            "pso.synchrony: asynchronous runs over DDS only",
+            "between_evaluations: respawn needs an evaluation boundary all robots share",
+        ),
+        (
+            vec!["launch", "--config", lost.to_str().unwrap(), "--out", out],
+            "robots.lost and robots.slowed are in-process settings",
+        ),
+        (
+            vec![
+                "adapt",
+                "--config",
+                all_lost.to_str().unwrap(),
+                "--out",
+                out,
+            ],
+            "robots.lost: 50 lost and 0 slowed of 50 robots: at least one must survive",
         ),
         (
             vec![

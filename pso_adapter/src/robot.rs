@@ -37,7 +37,7 @@ impl Default for AdapterConfig {
         Self {
             evaluation_s: epuck_interfaces::paper::EVALUATION_S,
             max_intensity: epuck_interfaces::paper::MAX_INTENSITY,
-            neighbour_timeout_s: 5.0,
+            neighbour_timeout_s: epuck_interfaces::config::robots::NEIGHBOUR_TIMEOUT_S,
         }
     }
 }
@@ -160,11 +160,12 @@ enum Phase {
     },
     Waiting {
         since_s: f64,
+        /// The intensity of the sample that ended the iteration: the first sample of the
+        /// next evaluation, which begins at `since_s` however long the wait.
+        boundary_intensity: Option<f64>,
     },
     /// A robot that joined a running swarm, until the first sample of its first iteration.
-    Joining {
-        first_sample_s: f64,
-    },
+    Joining { first_sample_s: f64 },
 }
 
 /// One robot's adaptation.
@@ -237,7 +238,10 @@ impl<R: Rng> RobotAdapter<R> {
             config,
             particle,
             rng,
-            phase: Phase::Waiting { since_s: now_s },
+            phase: Phase::Waiting {
+                since_s: now_s,
+                boundary_intensity: None,
+            },
             iteration: 0,
             first_fitness: None,
             received: BTreeMap::new(),
@@ -417,11 +421,11 @@ impl<R: Rng> RobotAdapter<R> {
                     state: self.particle.state(),
                 }));
             }
-            self.phase = Phase::Waiting { since_s: now_s };
+            self.phase = Phase::Waiting {
+                since_s: now_s,
+                boundary_intensity: Some(intensity),
+            };
             actions.extend(self.try_move(now_s, false));
-            if matches!(self.phase, Phase::Evaluating { .. }) {
-                self.meter.record(intensity);
-            }
         }
         actions
     }
@@ -489,7 +493,7 @@ impl<R: Rng> RobotAdapter<R> {
 
     /// [`Synchrony::Asynchronous`]: move now with each neighbour's latest state heard
     /// (neighbours not heard from yet are left out and reported as missing).
-    fn move_with_latest(&mut self, since_s: f64) -> Vec<AdapterAction> {
+    fn move_with_latest(&mut self, since_s: f64, boundary: Option<f64>) -> Vec<AdapterAction> {
         let missing: Vec<usize> = self
             .neighbours
             .iter()
@@ -504,12 +508,19 @@ impl<R: Rng> RobotAdapter<R> {
         let _ = self
             .particle
             .update_from_neighbours(ordered, &self.pso, &mut self.rng);
-        self.next_iteration(missing, since_s)
+        self.next_iteration(missing, since_s, boundary)
     }
 
     /// After the particle moved: on to the next iteration, whose first evaluation begins at
-    /// `since_s` (the sample that ended the last one).
-    fn next_iteration(&mut self, missing: Vec<usize>, since_s: f64) -> Vec<AdapterAction> {
+    /// `since_s` with `boundary`, the sample that ended the last one (also when the move
+    /// came later, on a neighbour's state or the timeout: the evaluation holds the same
+    /// samples as the one of a robot that moved at once).
+    fn next_iteration(
+        &mut self,
+        missing: Vec<usize>,
+        since_s: f64,
+        boundary: Option<f64>,
+    ) -> Vec<AdapterAction> {
         let moved = AdapterAction::Moved {
             iteration: self.iteration,
             missing,
@@ -518,15 +529,23 @@ impl<R: Rng> RobotAdapter<R> {
         self.received.retain(|&it, _| it >= self.iteration);
         self.absent_this_iteration = self.unresponsive.clone();
         let first = self.order()[0];
-        vec![moved, self.start(first, since_s)]
+        let run = self.start(first, since_s);
+        if let Some(intensity) = boundary {
+            self.meter.record(intensity);
+        }
+        vec![moved, run]
     }
 
     fn try_move(&mut self, now_s: f64, check_timeout: bool) -> Vec<AdapterAction> {
-        let Phase::Waiting { since_s } = self.phase else {
+        let Phase::Waiting {
+            since_s,
+            boundary_intensity,
+        } = self.phase
+        else {
             return Vec::new();
         };
         if self.pso.synchrony == Synchrony::Asynchronous {
-            return self.move_with_latest(since_s);
+            return self.move_with_latest(since_s, boundary_intensity);
         }
         let got = self.received.get(&self.iteration);
         let missing: Vec<usize> = self
@@ -553,6 +572,6 @@ impl<R: Rng> RobotAdapter<R> {
         let _ = self
             .particle
             .update_from_neighbours(ordered, &self.pso, &mut self.rng);
-        self.next_iteration(missing, since_s)
+        self.next_iteration(missing, since_s, boundary_intensity)
     }
 }

@@ -650,3 +650,56 @@ fn random_neighbour_messages_are_folded_in_or_rejected_never_panic() {
     println!("neighbour messages: {accepted} folded in, {rejected} rejected, none panicked");
     assert!(accepted > 0 && rejected > 0);
 }
+
+/// A robot that waits for its neighbour's state and gets it later in the same step (or
+/// after steps of waiting) still measures the boundary sample as the first of its next
+/// evaluation: every evaluation holds as many samples as one that moved at once.
+#[test]
+fn an_evaluation_after_a_wait_holds_the_boundary_sample() {
+    let cfg = AdapterConfig {
+        evaluation_s: 10.0,
+        neighbour_timeout_s: 100.0,
+        ..AdapterConfig::default()
+    };
+    let nb = Neighbourhood::Ring { per_side: 1 };
+    let mk = |i| {
+        RobotAdapter::new(i, 2, nb, PsoParams::default(), cfg, rng(i), 0.0)
+            .unwrap()
+            .0
+    };
+    let (mut a, mut b) = (mk(0), mk(1));
+    let mut counts = Vec::new();
+    let mut held = Vec::new();
+    for k in 0..=60u64 {
+        let t = k as f64;
+        let mut out = Vec::new();
+        for (robot, adapter) in [(0, &mut a), (1, &mut b)] {
+            for action in adapter.on_sample(t, (k % 7) as f64) {
+                match action {
+                    AdapterAction::Broadcast(m) => out.push(m),
+                    AdapterAction::Evaluated { samples, .. } if robot == 0 => counts.push(samples),
+                    _ => {}
+                }
+            }
+        }
+        // Robot 1's state for iteration 1 (sent at t = 40) arrives 3 samples late.
+        for m in out {
+            if m.robot_id == 1 && m.iteration == 1 {
+                held.push(m);
+            } else {
+                let to = if m.robot_id == 0 { &mut b } else { &mut a };
+                let _ = to.on_neighbour(t, m).unwrap();
+            }
+        }
+        if k == 43 {
+            for m in held.drain(..) {
+                let _ = a.on_neighbour(t, m).unwrap();
+            }
+        }
+    }
+    // Robot 0 waited from t = 40 to 43: its next evaluation (40 to 50) lost the samples
+    // at 41, 42 and 43 but kept the boundary sample at 40 (10 − 3 = 7, not 6).
+    assert_eq!(counts[..4], [10, 10, 10, 10], "{counts:?}");
+    assert_eq!(counts[4], 7, "{counts:?}");
+    assert_eq!(counts[5], 10, "{counts:?}");
+}

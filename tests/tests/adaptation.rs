@@ -1,6 +1,7 @@
 //! Whole-system checks of the in-process adaptation (world + controller + PSO).
 
-use launch_scripts::experiment::{Adaptation, ExperimentConfig, IterationOutcome};
+use epuck_interfaces::config::{EvaluationOrder, SharedIntensity, Synchrony};
+use launch_scripts::experiment::{Adaptation, BestFound, ExperimentConfig, IterationOutcome};
 use pso_adapter::Neighbourhood;
 
 fn run(config: ExperimentConfig) -> Vec<IterationOutcome> {
@@ -90,7 +91,7 @@ fn scenario_phases_switch_targets() {
 /// `pso.first_iteration = mean_of_two` starts every personal best at the mean of those two.
 #[test]
 fn evaluation_order_and_first_iteration_rule() {
-    use epuck_interfaces::config::{EvaluationOrder, FirstIteration};
+    use epuck_interfaces::config::FirstIteration;
     let mut config = ExperimentConfig {
         iterations: 1,
         evaluation_s: 10.0,
@@ -115,8 +116,7 @@ fn evaluation_order_and_first_iteration_rule() {
     };
     config.pso.first_iteration = FirstIteration::MeanOfTwo;
     let personal_bests = |a: &Adaptation| -> Vec<f64> {
-        a.swarm()
-            .particles()
+        a.particles()
             .iter()
             .map(|p| p.personal_best_fitness())
             .collect()
@@ -125,8 +125,7 @@ fn evaluation_order_and_first_iteration_rule() {
     let o = a.run_iteration().unwrap();
     assert_eq!(personal_bests(&a), best(&o, true));
     assert!(
-        a.swarm()
-            .particles()
+        a.particles()
             .iter()
             .all(|p| p.personal_best_evaluations() == 2)
     );
@@ -137,4 +136,169 @@ fn evaluation_order_and_first_iteration_rule() {
     .unwrap();
     let o = b.run_iteration().unwrap();
     assert_eq!(personal_bests(&b), best(&o, false));
+}
+
+/// A small run with a phase switch (targets change at iteration 2).
+fn small(robots: usize, iterations: usize) -> ExperimentConfig {
+    let mut c = ExperimentConfig {
+        iterations,
+        evaluation_s: 12.8,
+        seed: 11,
+        neighbourhood: Neighbourhood::Ring { per_side: 1 },
+        ..ExperimentConfig::default()
+    };
+    // Three weak targets, then ten strong ones from iteration 2.
+    c.scenario.phases = epuck_interfaces::config::Scenario::paper_non_static().phases;
+    c.scenario.phases[1].from_iteration = 2;
+    c.world.robots = robots;
+    c
+}
+
+fn run_with_best(config: ExperimentConfig) -> (Vec<IterationOutcome>, BestFound) {
+    let mut a = Adaptation::new(config).unwrap();
+    let mut out = Vec::new();
+    while !a.is_done() {
+        out.push(a.run_iteration().unwrap());
+    }
+    (out, a.best_found(2, 2).unwrap())
+}
+
+/// Every robot on its own clock with its own PSO adapter (the per-robot driver) and no robot
+/// lost or slowed: the synchronous PSO gives the shared-clock driver's results bit for bit,
+/// every iteration's record and the best-found selection, in both evaluation orders and
+/// with a shared intensity that is not the latest sample. A driver whose adapters lose a
+/// sample at a boundary, deliver a state late, change the targets at another step or feed
+/// the controllers other candidates fails this.
+#[test]
+fn own_clocks_match_the_shared_clock() {
+    for (order, shared) in [
+        (
+            EvaluationOrder::PersonalBestFirst,
+            SharedIntensity::LatestSample,
+        ),
+        (EvaluationOrder::PositionFirst, SharedIntensity::StepMean),
+    ] {
+        let mut shared_clock = small(10, 5);
+        shared_clock.pso.evaluation_order = order;
+        shared_clock.model.controller.shared_intensity = shared;
+        let mut own = shared_clock.clone();
+        own.robots.own_clocks = true;
+        assert!(Adaptation::uses_own_clocks(&own) && !Adaptation::uses_own_clocks(&shared_clock));
+        let (a, best_a) = run_with_best(shared_clock);
+        let (b, best_b) = run_with_best(own);
+        assert_eq!(a, b, "{order:?}, {shared:?}");
+        assert_eq!(best_a, best_b);
+        // The phase switch happened and changed what was found.
+        assert_eq!(a[1].phase, 0);
+        assert_eq!(a[2].phase, 1);
+    }
+}
+
+/// Robots lost at an iteration: from then on they take no part (fewer robots in every
+/// record, never the best particle, none of the best-found selection), the others keep
+/// adapting to the end, and the run is deterministic.
+#[test]
+fn lost_robots_drop_out_and_the_rest_go_on() {
+    let mut c = small(10, 5);
+    c.robots.lost = 3;
+    c.robots.lost_at_iteration = 2;
+    let mut a = Adaptation::new(c.clone()).unwrap();
+    let mut out = Vec::new();
+    while !a.is_done() {
+        out.push(a.run_iteration().unwrap());
+    }
+    let lost = a.lost_robots();
+    assert_eq!(lost.len(), 3);
+    assert_eq!(
+        lost,
+        launch_scripts::experiment::adaptation::chosen_robots(c.seed, 0, 10, 3),
+        "the robots --fail-robots would kill"
+    );
+    let robots: Vec<usize> = out.iter().map(|o| o.robots).collect();
+    // Lost a quarter into iteration 2: its first evaluation never ends for them.
+    assert_eq!(robots, [10, 10, 7, 7, 7]);
+    assert_eq!(out[2].personal_best.individual.len(), 7);
+    assert!(out.iter().skip(2).all(|o| !lost.contains(&o.best_particle)));
+    let best = a.best_found(2, 1).unwrap();
+    assert!(!lost.contains(&best.particle));
+    assert!(lost.iter().all(|&i| best.reevaluation_means[i] == 0.0));
+    let (again, best_again) = run_with_best(c);
+    assert_eq!(again, out);
+    assert_eq!(best_again.particle, best.particle);
+}
+
+/// Slowed robots take `slowdown` times as long for an evaluation: with slowdown 2 a slowed
+/// robot reports one evaluation per iteration of the swarm, alternately of each kind; the
+/// synchronous robots wait for it up to the timeout and move without it, the asynchronous
+/// ones never wait; both finish every iteration with every full-speed robot in the record.
+#[test]
+fn slowed_robots_report_half_as_often() {
+    for synchrony in [Synchrony::Synchronous, Synchrony::Asynchronous] {
+        let mut c = small(8, 6);
+        c.robots.slowed = 2;
+        c.robots.slowdown = 2;
+        c.pso.synchrony = synchrony;
+        let mut a = Adaptation::new(c).unwrap();
+        let slowed = a.slowed_robots();
+        assert_eq!(slowed.len(), 2);
+        let mut out = Vec::new();
+        while !a.is_done() {
+            out.push(a.run_iteration().unwrap());
+        }
+        for o in &out {
+            let (pb, np) = (
+                o.personal_best.individual.len(),
+                o.new_position.individual.len(),
+            );
+            // Six full-speed robots in both, the two slowed ones in one of the two.
+            assert_eq!(
+                pb + np,
+                6 + 6 + 2,
+                "{synchrony:?} iteration {}: {pb} + {np}",
+                o.iteration
+            );
+            assert!((6..=8).contains(&pb), "{pb}");
+            assert_eq!(o.robots, 8);
+        }
+        assert!(out.iter().all(|o| {
+            o.personal_best
+                .individual
+                .iter()
+                .all(|f| (0.0..=1.0).contains(f))
+        }));
+    }
+}
+
+/// The asynchronous PSO in process: deterministic per seed, different from the synchronous
+/// one (each robot moves with its neighbours' states of the iteration before).
+#[test]
+fn asynchronous_pso_runs_in_process() {
+    let mut c = small(8, 4);
+    c.pso.synchrony = Synchrony::Asynchronous;
+    let (a, best_a) = run_with_best(c.clone());
+    let (b, best_b) = run_with_best(c.clone());
+    assert_eq!(a, b);
+    assert_eq!(best_a, best_b);
+    c.pso.synchrony = Synchrony::Synchronous;
+    let (s, _) = run_with_best(c);
+    assert_eq!(
+        s[0], a[0],
+        "iteration 0 runs every initial position either way"
+    );
+    assert_ne!(s[3].new_position_params, a[3].new_position_params);
+}
+
+/// Respawning between evaluations needs a boundary all robots share: refused with robots on
+/// their own clocks, before anything runs.
+#[test]
+fn respawn_is_refused_with_own_clocks() {
+    let mut c = small(8, 4);
+    c.robots.own_clocks = true;
+    c.between_evaluations = epuck_interfaces::config::BetweenEvaluations::Respawn;
+    let e = Adaptation::check(&c).unwrap_err().to_string();
+    assert!(
+        e.contains("between_evaluations") && e.contains("keep"),
+        "{e}"
+    );
+    assert!(Adaptation::new(c).is_err());
 }

@@ -21,6 +21,7 @@ pub(crate) mod exact;
 pub mod model;
 pub mod neighbourhood;
 pub mod pso;
+pub mod robots;
 pub mod scenario;
 pub mod search;
 pub mod world;
@@ -36,6 +37,7 @@ pub use model::{
 };
 pub use neighbourhood::Neighbourhood;
 pub use pso::{EvaluationOrder, FirstIteration, PsoParams, Synchrony};
+pub use robots::RobotsConfig;
 pub use scenario::{BetweenEvaluations, Scenario, ScenarioPhase};
 pub use search::{PARAM_COUNT, PARAM_NAMES, ParamError, ParamRanges, SearchParams};
 pub use world::{FoundMeasuredFrom, IntensityCap, WorldConfig};
@@ -94,6 +96,9 @@ pub struct ExperimentConfig {
     pub param_ranges: ParamRanges,
     /// The PSO constants (§4.1).
     pub pso: PsoParams,
+    /// The robots as separate machines: their adapters' neighbour timeout, robots lost or
+    /// slowed during the run (not in the paper).
+    pub robots: RobotsConfig,
 }
 
 impl Default for ExperimentConfig {
@@ -110,6 +115,7 @@ impl Default for ExperimentConfig {
             model: ModelChoices::default(),
             param_ranges: ParamRanges::default(),
             pso: PsoParams::default(),
+            robots: RobotsConfig::default(),
         }
     }
 }
@@ -244,6 +250,7 @@ impl ExperimentConfig {
                 ),
             ));
         }
+        self.robots.validate(self.world.robots, self.iterations)?;
         if !(1..=limits::MAX_ITERATIONS).contains(&self.iterations) {
             return Err(ConfigError::invalid(
                 "iterations",

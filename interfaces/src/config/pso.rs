@@ -65,8 +65,8 @@ pub enum Synchrony {
     Synchronous,
     /// At the end of its iteration at once, with each neighbour's latest state heard, of
     /// whatever iteration (none yet: that neighbour is left out). Runs in the PSO adapter
-    /// nodes (`swarm launch`); the in-process driver refuses it until it has robots with
-    /// clocks of their own.
+    /// nodes (`swarm launch`) and, in process, on robots with clocks of their own
+    /// (`[robots]`).
     Asynchronous,
 }
 

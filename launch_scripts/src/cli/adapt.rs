@@ -131,10 +131,10 @@ pub fn adapt(args: &AdaptArgs) -> Result<()> {
 }
 
 fn best_particle(adaptation: &Adaptation) -> Result<BestParticle> {
-    let (index, p) = adaptation.swarm().best_particle();
+    let (index, p) = adaptation.best_particle();
     let clamped = adaptation
-        .swarm()
-        .params()
+        .config()
+        .pso
         .clamp_for_evaluation(p.personal_best());
     Ok(BestParticle {
         index,

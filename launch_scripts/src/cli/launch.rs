@@ -37,9 +37,10 @@ pub struct LaunchArgs {
     parameter_services: bool,
     /// Sim seconds a robot's PSO adapter waits for its neighbours' particle states before
     /// it moves with those that came (the paper's synchronous PSO, with a bound so that a
-    /// missing neighbour never blocks the swarm).
-    #[arg(long, default_value_t = pso_adapter::AdapterConfig::default().neighbour_timeout_s)]
-    neighbour_timeout_s: f64,
+    /// missing neighbour never blocks the swarm). Default: the configuration's
+    /// `robots.neighbour_timeout_s` (5 s unless the file says otherwise).
+    #[arg(long, value_name = "SECONDS")]
+    neighbour_timeout_s: Option<f64>,
     /// With --processes per-robot: do not pin each robot process to one CPU (round robin)
     /// nor run it under SCHED_BATCH. Both help when the robots are the machine's main load
     /// (BENCHMARKS.md), and can cost when a CPU is busy with something else.
@@ -81,12 +82,22 @@ pub fn launch(args: &LaunchArgs) -> Result<()> {
     if !(1..=3_600_000).contains(&args.lockstep_timeout_ms) {
         anyhow::bail!("--lockstep-timeout-ms must be from 1 to 3600000");
     }
+    let neighbour_timeout_s = args
+        .neighbour_timeout_s
+        .unwrap_or(config.robots.neighbour_timeout_s);
     pso_adapter::AdapterConfig {
-        neighbour_timeout_s: args.neighbour_timeout_s,
+        neighbour_timeout_s,
         ..Default::default()
     }
     .validate()
     .context("--neighbour-timeout-s")?;
+    if config.robots.disturbed() {
+        // Over DDS the robots are real processes: they die when killed, not by a setting.
+        anyhow::bail!(
+            "robots.lost and robots.slowed are in-process settings (swarm adapt, reproduce); \
+             over DDS kill robots with --fail-robots COUNT@iteration:K"
+        );
+    }
     let options = LaunchOptions {
         out: out.clone(),
         force: args.common.force,
@@ -94,7 +105,7 @@ pub fn launch(args: &LaunchArgs) -> Result<()> {
         processes: args.processes,
         robot: RobotOptions {
             parameter_services: args.parameter_services,
-            neighbour_timeout_s: args.neighbour_timeout_s,
+            neighbour_timeout_s,
             pinned: !args.no_pinning,
         },
         fail_robots: args.fail_robots,

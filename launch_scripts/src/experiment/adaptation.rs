@@ -1,11 +1,21 @@
 //! One in-process adaptation run (§4.1): every robot evaluates its own particle, all in the
 //! same arena at the same time, two evaluations per PSO iteration. No I/O here: the caller
 //! ([`crate::cli`], the reproduction grid) decides what to print and store.
+//!
+//! Two drivers share the world and the controllers. The paper's robots share one clock:
+//! every evaluation begins and ends for all at once and the [`Swarm`] moves every particle
+//! at the boundary (the default, and the fast one). Robots that are lost or slowed, or run
+//! the asynchronous PSO, need a clock each: [`own_clocks`] gives every robot its own PSO
+//! adapter, fed its own samples, as the adapter nodes are over DDS.
+
+mod own_clocks;
+
+pub use own_clocks::{LOST, SLOWED, chosen_robots};
 
 use epuck_interfaces::robot::VelocityCommand;
 use epuck_search::{ChemotaxisController, PARAM_COUNT, SearchParams};
 use epuck_sim::World;
-use pso_adapter::{FitnessMeter, Swarm};
+use pso_adapter::{FitnessMeter, Particle, Swarm, best_index};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
@@ -14,7 +24,7 @@ use std::time::{Duration, Instant};
 use super::stats::mean_and_sem;
 use crate::seeds::{Stream, derive};
 use epuck_interfaces::config::{
-    ConfigError, EvaluationOrder, ExperimentConfig, SharedIntensity, Synchrony,
+    BetweenEvaluations, ConfigError, EvaluationOrder, ExperimentConfig, SharedIntensity, Synchrony,
 };
 
 /// Where the wall time of evaluations went (see [`Adaptation::evaluate_profiled`]).
@@ -29,7 +39,9 @@ pub struct EvaluationProfile {
 /// What one evaluation measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Evaluation {
-    /// Individual fitness per robot (§4.1): mean perceived intensity / 255, in [0, 1].
+    /// Individual fitness per robot (§4.1): mean perceived intensity / 255, in [0, 1]. Robots
+    /// in order; a robot lost during the run has none, and with robots on their own clocks
+    /// only those whose evaluation of this kind ended within the iteration are listed.
     pub individual: Vec<f64>,
     /// Group fitness (§4.1): targets found by all robots during this evaluation.
     pub targets_found: u64,
@@ -62,6 +74,8 @@ pub struct IterationOutcome {
     pub best_personal_best_fitness: f64,
     /// Simulated time at the end of the iteration.
     pub sim_time_s: f64,
+    /// Robots with a result in this iteration (every robot when they share one clock).
+    pub robots: usize,
 }
 
 /// The best-found solution at the end of a run (§4.2): every particle's final personal
@@ -69,11 +83,12 @@ pub struct IterationOutcome {
 /// individual fitness chosen, and that one run on all robots `group_evaluations` times.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BestFound {
-    /// Index of the chosen particle.
+    /// Index of the chosen particle (its robot's).
     pub particle: usize,
     /// Its (clamped, scaled) parameters.
     pub params: SearchParams,
-    /// Mean individual fitness of each particle's personal best over the re-evaluations.
+    /// Mean individual fitness of each particle's personal best over the re-evaluations
+    /// (0 for a robot lost during the run: it takes no part).
     pub reevaluation_means: Vec<f64>,
     /// Targets found in each evaluation of the chosen solution on all robots.
     pub group_fitness: Vec<u64>,
@@ -107,15 +122,28 @@ pub enum AdaptationError {
     ParamCount { expected: usize, got: usize },
 }
 
+/// How the particles move.
+enum Pso {
+    /// All together at the iteration boundary every robot shares (§4.1).
+    Shared(Swarm<Pcg64Mcg>),
+    /// Each robot's adapter on its own clock ([`own_clocks`]).
+    OwnClocks(Box<own_clocks::OwnClocks>),
+}
+
 /// The state of one in-process adaptation run.
 pub struct Adaptation {
     config: ExperimentConfig,
     world: World,
     controllers: Vec<ChemotaxisController>,
     controller_rngs: Vec<Pcg64Mcg>,
-    swarm: Swarm<Pcg64Mcg>,
+    pso: Pso,
     meters: Vec<FitnessMeter>,
     commands: Vec<VelocityCommand>,
+    /// Robot `i`'s control loop runs on the world steps divisible by `period[i]` (1; a
+    /// slowed robot's `robots.slowdown`).
+    period: Vec<u64>,
+    /// Robots lost so far: they stand still and are neither sampled nor stepped.
+    lost: Vec<bool>,
     iteration: usize,
     phase: usize,
     /// The scenario phase changed since the last evaluation began.
@@ -123,15 +151,27 @@ pub struct Adaptation {
 }
 
 impl Adaptation {
-    /// Can this driver run `config`? Its validation plus what only the DDS nodes run:
+    /// Does `config` need robots with clocks of their own (robots lost or slowed, the
+    /// asynchronous PSO, or `robots.own_clocks`)?
+    pub fn uses_own_clocks(config: &ExperimentConfig) -> bool {
+        config.robots.own_clocks
+            || config.robots.disturbed()
+            || config.pso.synchrony == Synchrony::Asynchronous
+    }
+
+    /// Can this driver run `config`? Its validation plus what the drivers cannot do:
     /// callers check before they make output directories.
     pub fn check(config: &ExperimentConfig) -> Result<(), AdaptationError> {
         config.validate()?;
-        if config.pso.synchrony == Synchrony::Asynchronous {
-            // All robots evaluate in lockstep here; asynchrony needs a robot per clock.
+        if Self::uses_own_clocks(config)
+            && config.between_evaluations == BetweenEvaluations::Respawn
+        {
+            // Respawning places every robot again at a boundary all robots share.
             return Err(ConfigError::invalid(
-                "pso.synchrony",
-                "asynchronous runs over DDS only (swarm launch); the in-process driver is synchronous",
+                "between_evaluations",
+                "respawn needs an evaluation boundary all robots share; robots on their own \
+                 clocks (robots.lost, robots.slowed, robots.own_clocks, asynchronous PSO) \
+                 have none: use keep",
             )
             .into());
         }
@@ -156,28 +196,45 @@ impl Adaptation {
                 .map(|i| Pcg64Mcg::seed_from_u64(derive(seed, stream, i)))
                 .collect::<Vec<_>>()
         };
-        let swarm = Swarm::new(
-            config.pso.clone(),
-            config.neighbourhood,
-            n,
-            rngs(Stream::Particle),
-        )?;
+        let pso = if Self::uses_own_clocks(&config) {
+            Pso::OwnClocks(Box::new(own_clocks::OwnClocks::new(
+                &config,
+                rngs(Stream::Particle),
+            )?))
+        } else {
+            Pso::Shared(Swarm::new(
+                config.pso.clone(),
+                config.neighbourhood,
+                n,
+                rngs(Stream::Particle),
+            )?)
+        };
+        let mut period = vec![1; n];
+        if config.robots.slowed > 0 {
+            for i in chosen_robots(seed, SLOWED, n, config.robots.slowed) {
+                period[i] = u64::from(config.robots.slowdown);
+            }
+        }
         let controller_config = config.controller_config();
         // Placeholder parameters: every evaluation sets each robot's own.
         let start = config.param_ranges.scale(&[0.5; PARAM_COUNT])?;
         let meter = FitnessMeter::new(config.world.emission.max_intensity)?;
-        Ok(Self {
+        let mut adaptation = Self {
             controllers: vec![ChemotaxisController::new(controller_config, start); n],
             controller_rngs: rngs(Stream::Controller),
             meters: vec![meter; n],
             commands: vec![VelocityCommand::STOP; n],
             world,
-            swarm,
+            pso,
+            period,
+            lost: vec![false; n],
             iteration: 0,
             phase,
             phase_changed: false,
             config,
-        })
+        };
+        adaptation.start_own_clocks()?;
+        Ok(adaptation)
     }
 
     pub fn config(&self) -> &ExperimentConfig {
@@ -188,8 +245,62 @@ impl Adaptation {
         &self.world
     }
 
-    pub fn swarm(&self) -> &Swarm<Pcg64Mcg> {
-        &self.swarm
+    /// The in-process swarm, when the robots share one clock (`None` on their own clocks).
+    pub fn swarm(&self) -> Option<&Swarm<Pcg64Mcg>> {
+        match &self.pso {
+            Pso::Shared(swarm) => Some(swarm),
+            Pso::OwnClocks(_) => None,
+        }
+    }
+
+    /// Every robot's particle, in robot order (a lost robot's as it was when lost).
+    pub fn particles(&self) -> Vec<&Particle> {
+        match &self.pso {
+            Pso::Shared(swarm) => swarm.particles().iter().collect(),
+            Pso::OwnClocks(own) => own.particles(),
+        }
+    }
+
+    /// The robots lost so far.
+    pub fn lost_robots(&self) -> Vec<usize> {
+        (0..self.lost.len()).filter(|&i| self.lost[i]).collect()
+    }
+
+    /// Robots whose controllers are slowed (`robots.slowed`).
+    pub fn slowed_robots(&self) -> Vec<usize> {
+        (0..self.period.len())
+            .filter(|&i| self.period[i] > 1)
+            .collect()
+    }
+
+    /// Every particle's current position clamped to the evaluation range.
+    pub fn evaluation_positions(&self) -> Vec<Vec<f64>> {
+        self.particles()
+            .iter()
+            .map(|p| p.evaluation_position(&self.config.pso))
+            .collect()
+    }
+
+    /// Every particle's personal best clamped to the evaluation range.
+    pub fn evaluation_personal_bests(&self) -> Vec<Vec<f64>> {
+        self.particles()
+            .iter()
+            .map(|p| p.evaluation_personal_best(&self.config.pso))
+            .collect()
+    }
+
+    /// Index and particle with the highest personal-best fitness among the robots not lost
+    /// ([`best_index`]'s rule: ties to the lowest index, never-evaluated ones last).
+    pub fn best_particle(&self) -> (usize, &Particle) {
+        let particles = self.particles();
+        let best = best_index(particles.iter().zip(&self.lost).map(|(p, &lost)| {
+            if lost {
+                (0, 0.0)
+            } else {
+                (p.personal_best_evaluations(), p.personal_best_fitness())
+            }
+        }));
+        (best, particles[best])
     }
 
     /// Iterations completed so far.
@@ -257,11 +368,7 @@ impl Adaptation {
             ctrl.reset();
             meter.reset();
         }
-        // A controller that shares something other than its latest sample tells the world
-        // after every control step; neighbours read it at the next (a robot's broadcast
-        // reaches the others one control step later, whatever the robots' order).
-        let shares = self.config.model.controller.shared_intensity != SharedIntensity::LatestSample;
-        if shares {
+        if self.shares_intensity() {
             for i in 0..n {
                 self.world.set_shared_intensity(i, None);
             }
@@ -269,17 +376,7 @@ impl Adaptation {
         let found_before = self.world.targets_found();
         for _ in 0..self.config.steps_per_evaluation() {
             let t0 = PROFILE.then(Instant::now);
-            for i in 0..n {
-                let robot = self.world.robot(i);
-                let obs = robot.observe();
-                self.meters[i].record(obs.intensity);
-                self.commands[i] = self.controllers[i].step(&obs, &mut self.controller_rngs[i]);
-            }
-            if shares {
-                for (i, c) in self.controllers.iter().enumerate() {
-                    self.world.set_shared_intensity(i, c.shared_intensity());
-                }
-            }
+            self.step_controllers::<true>();
             let t1 = PROFILE.then(Instant::now);
             self.world.step(&self.commands)?;
             if let (Some(t0), Some(t1)) = (t0, t1) {
@@ -291,6 +388,7 @@ impl Adaptation {
             .meters
             .iter()
             .enumerate()
+            .filter(|&(robot, _)| !self.lost[robot])
             .map(|(robot, m)| m.fitness().ok_or(AdaptationError::NoSamples { robot }))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Evaluation {
@@ -310,26 +408,24 @@ impl Adaptation {
     ) -> Result<BestFound, AdaptationError> {
         let (reevaluations, group_evaluations) = (reevaluations.max(1), group_evaluations.max(1));
         let n = self.controllers.len();
-        let pbest_params = self.scale(&self.swarm.evaluation_personal_bests())?;
+        let pbest_params = self.scale(&self.evaluation_personal_bests())?;
+        let taking_part = self.taking_part();
         let mut sums = vec![0.0; n];
         for _ in 0..reevaluations {
             let e = self.evaluate(&pbest_params)?;
-            for (s, f) in sums.iter_mut().zip(&e.individual) {
-                *s += f;
+            for (&i, f) in taking_part.iter().zip(&e.individual) {
+                sums[i] += f;
             }
         }
         let reevaluation_means: Vec<f64> = sums.iter().map(|s| s / reevaluations as f64).collect();
-        // Highest mean; ties go to the lowest index.
-        let particle = reevaluation_means
-            .iter()
-            .enumerate()
-            .fold(0, |best, (i, &m)| {
-                if m > reevaluation_means[best] {
-                    i
-                } else {
-                    best
-                }
-            });
+        // Highest mean among the robots not lost; ties go to the lowest index.
+        let particle = taking_part.iter().copied().fold(taking_part[0], |best, i| {
+            if reevaluation_means[i] > reevaluation_means[best] {
+                i
+            } else {
+                best
+            }
+        });
         let chosen = vec![pbest_params[particle]; n];
         let mut group_fitness = Vec::with_capacity(group_evaluations);
         let mut individual = 0.0;
@@ -352,6 +448,11 @@ impl Adaptation {
     /// (§4.1, Pugh's noise-resistant PSO). At iteration 0 the personal best is the initial
     /// position, so it is evaluated twice (`pso.first_iteration` says how that counts).
     pub fn run_iteration(&mut self) -> Result<IterationOutcome, AdaptationError> {
+        if matches!(self.pso, Pso::OwnClocks(_)) {
+            let outcome = self.run_iteration_own_clocks()?;
+            self.iteration += 1;
+            return Ok(outcome);
+        }
         let phase = self.config.scenario.phase_index_at(self.iteration);
         if phase != self.phase {
             // The targets change as the next evaluation begins (`World::begin_evaluation`).
@@ -359,8 +460,8 @@ impl Adaptation {
             self.phase_changed = true;
         }
         // Both sets are decided now, whichever runs first (`pso.evaluation_order`).
-        let pbest_params = self.scale(&self.swarm.evaluation_personal_bests())?;
-        let new_position_params = self.scale(&self.swarm.evaluation_positions())?;
+        let pbest_params = self.scale(&self.evaluation_personal_bests())?;
+        let new_position_params = self.scale(&self.evaluation_positions())?;
         let (personal_best, new_position) = match self.config.pso.evaluation_order {
             EvaluationOrder::PersonalBestFirst => {
                 let pb = self.evaluate(&pbest_params)?;
@@ -371,10 +472,13 @@ impl Adaptation {
                 (self.evaluate(&pbest_params)?, position)
             }
         };
-        self.swarm
-            .step(&personal_best.individual, &new_position.individual)?;
-        let (best_particle, best) = self.swarm.best_particle();
+        let Pso::Shared(swarm) = &mut self.pso else {
+            unreachable!("robots on their own clocks returned above");
+        };
+        swarm.step(&personal_best.individual, &new_position.individual)?;
+        let (best_particle, best) = swarm.best_particle();
         let outcome = IterationOutcome {
+            robots: personal_best.individual.len(),
             iteration: self.iteration,
             phase,
             best_personal_best_fitness: best.personal_best_fitness(),
@@ -386,5 +490,51 @@ impl Adaptation {
         };
         self.iteration += 1;
         Ok(outcome)
+    }
+}
+
+impl Adaptation {
+    /// Does a controller share something other than its latest sample? It tells the world
+    /// after every control step; neighbours read it at the next (a robot's broadcast
+    /// reaches the others one control step later, whatever the robots' order).
+    fn shares_intensity(&self) -> bool {
+        self.config.model.controller.shared_intensity != SharedIntensity::LatestSample
+    }
+
+    /// Does robot `i` run its control loop at world step `step` (not lost, not held by
+    /// its slowdown)?
+    fn due(&self, i: usize, step: u64) -> bool {
+        !self.lost[i] && step.is_multiple_of(self.period[i])
+    }
+
+    /// One control step of every robot due at this world step: observe, record the
+    /// sample in the robot's fitness meter (`RECORD`: the shared-clock evaluation; on their
+    /// own clocks the adapters measure), command; then what the controllers share.
+    fn step_controllers<const RECORD: bool>(&mut self) {
+        let step = self.world.steps();
+        for i in 0..self.controllers.len() {
+            if !self.due(i, step) {
+                continue;
+            }
+            let robot = self.world.robot(i);
+            let obs = robot.observe();
+            if RECORD {
+                self.meters[i].record(obs.intensity);
+            }
+            self.commands[i] = self.controllers[i].step(&obs, &mut self.controller_rngs[i]);
+        }
+        if self.shares_intensity() {
+            for i in 0..self.controllers.len() {
+                if self.due(i, step) {
+                    let shared = self.controllers[i].shared_intensity();
+                    self.world.set_shared_intensity(i, shared);
+                }
+            }
+        }
+    }
+
+    /// The robots not lost, in order (never empty: `robots.lost` < `world.robots`).
+    fn taking_part(&self) -> Vec<usize> {
+        (0..self.lost.len()).filter(|&i| !self.lost[i]).collect()
     }
 }

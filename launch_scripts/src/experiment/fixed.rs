@@ -119,7 +119,7 @@ mod tests {
         let config = small();
         let mut adaptation = Adaptation::new(config.clone()).unwrap();
         let initial = adaptation
-            .scale(&adaptation.swarm().evaluation_personal_bests())
+            .scale(&adaptation.evaluation_personal_bests())
             .unwrap();
         let first = adaptation.run_iteration().unwrap();
         assert_eq!(first.new_position_params, initial);

@@ -83,7 +83,7 @@ impl IterationRow {
             ccw_limit_rad_mean: mean_of(|p| p.ccw_limit_rad),
             rejected_samples: outcome.personal_best.rejected_samples
                 + outcome.new_position.rejected_samples,
-            robots: outcome.personal_best.individual.len(),
+            robots: outcome.robots,
         }
     }
 }

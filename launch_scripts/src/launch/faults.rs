@@ -10,10 +10,6 @@
 use std::fmt;
 use std::str::FromStr;
 
-use epuck_interfaces::seeds::{Stream, derive};
-use rand::SeedableRng;
-use rand::seq::index::sample;
-use rand_pcg::Pcg64Mcg;
 use serde::Serialize;
 
 /// `--fail-robots`, as given.
@@ -139,9 +135,13 @@ impl FaultPlan {
                 ));
             }
         }
-        let mut rng = Pcg64Mcg::seed_from_u64(derive(seed, Stream::Faults, 0));
-        let mut robots = sample(&mut rng, swarm, spec.count).into_vec();
-        robots.sort_unstable();
+        // The robots an in-process run with `robots.lost = COUNT` loses.
+        let robots = crate::experiment::adaptation::chosen_robots(
+            seed,
+            crate::experiment::adaptation::LOST,
+            swarm,
+            spec.count,
+        );
         Ok(Self {
             spec,
             robots,

@@ -276,6 +276,7 @@ impl Monitor {
                 rejected_samples: 0,
             },
             new_position_params: params,
+            robots: states.len(),
             best_particle: states[best].robot_id as usize,
             best_personal_best_fitness: states[best].personal_best_fitness,
             sim_time_s: steps as f64 * self.config.world.control_step_s,

@@ -159,7 +159,7 @@ fn initial_population(config: &ExperimentConfig, evaluations: usize) -> Result<F
         let mut c = config.clone();
         c.seed = derive(config.seed, Stream::Run, 100 + k as u64);
         let a = Adaptation::new(c.clone())?;
-        let params = a.scale(&a.swarm().evaluation_positions())?;
+        let params = a.scale(&a.evaluation_positions())?;
         first.get_or_insert(params[0]);
         let e = evaluate_fixed(c, &params, per, |_, _| Ok(()))?;
         individual.extend(e.evaluations.iter().map(|e| e.individual_mean_sem().0));

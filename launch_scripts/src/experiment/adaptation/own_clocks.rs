@@ -1,0 +1,364 @@
+//! Robots on their own clocks: one [`RobotAdapter`] per robot, as in the adapter nodes over
+//! DDS, each fed its own robot's intensity samples on that robot's clock (its control steps
+//! so far), so that robots can run slow, die, or move their particles without waiting
+//! (`pso.synchrony = "asynchronous"`). Not in the paper, whose robots "are synchronized in
+//! their evaluation" (§4.1).
+//!
+//! The modelling choices, each as over DDS unless said:
+//! - A robot's clock counts its own control steps and its adapter measures time in them
+//!   (exact in `f64`), so a 120-s evaluation is always 1875 of its own samples; a slowed
+//!   robot (`robots.slowdown` = k) takes one every k world steps and holds its wheel command
+//!   in between, so its evaluation lasts k × 120 s of the swarm's time.
+//! - Messages arrive in the world step they are sent (no latency, no loss); the neighbour
+//!   timeout runs on the waiting robot's clock. A robot waiting for its neighbours keeps
+//!   running its last candidate, unmeasured; its next evaluation still ends on its own
+//!   schedule (`RobotAdapter::poll`).
+//! - A lost robot (`robots.lost`) stops where it is, a quarter of an iteration into
+//!   `robots.lost_at_iteration` (as `swarm launch --fail-robots`), stays in the arena as an
+//!   obstacle that neighbours still sense, and its neighbours stop waiting for it at once
+//!   (over DDS they learn it from the simulator after its step timeout).
+//! - Scenario phases change on the swarm's nominal schedule: iteration k begins at world
+//!   step 2k × (steps per evaluation), whatever each robot's own iteration.
+//! - An iteration's record holds, for each kind of evaluation, every result that ended
+//!   within the iteration's nominal time, and the targets found in each half of it. With one
+//!   clock for all and the synchronous PSO this is the shared-clock driver's record bit for
+//!   bit (test `own_clocks_match_the_shared_clock`).
+
+use std::collections::{BTreeMap, VecDeque};
+
+use epuck_interfaces::config::{BetweenEvaluations, ExperimentConfig};
+use epuck_interfaces::robot::{VelocityCommand, control_steps};
+use epuck_search::SearchParams;
+use pso_adapter::{
+    AdapterAction, AdapterConfig, EvaluationKind, Particle, ParticleMessage, RobotAdapter,
+};
+use rand::SeedableRng;
+use rand::seq::index::sample;
+use rand_pcg::Pcg64Mcg;
+
+use super::{Adaptation, AdaptationError, Evaluation, IterationOutcome, Pso};
+use crate::seeds::{Stream, derive};
+
+/// [`chosen_robots`] purpose: the robots lost (the same as `swarm launch --fail-robots`).
+pub const LOST: u64 = 0;
+/// [`chosen_robots`] purpose: the slowed robots.
+pub const SLOWED: u64 = 1;
+
+/// `count` of `swarm` robots chosen from the run's seed for `purpose` ([`LOST`],
+/// [`SLOWED`]), sorted. The one rule for the in-process driver and the launcher's fault
+/// injection, so both lose the same robots.
+pub fn chosen_robots(seed: u64, purpose: u64, swarm: usize, count: usize) -> Vec<usize> {
+    let mut rng = Pcg64Mcg::seed_from_u64(derive(seed, Stream::Faults, purpose));
+    let mut robots = sample(&mut rng, swarm, count.min(swarm)).into_vec();
+    robots.sort_unstable();
+    robots
+}
+
+/// What the robots reported during the current iteration's nominal time.
+#[derive(Debug, Default)]
+struct Reports {
+    personal_best: Vec<(usize, f64)>,
+    new_position: Vec<(usize, f64, SearchParams)>,
+}
+
+/// The per-robot PSO state of a run.
+pub(super) struct OwnClocks {
+    adapters: Vec<RobotAdapter<Pcg64Mcg>>,
+    /// Samples each robot has taken: its clock, in its control steps.
+    own_steps: Vec<u64>,
+    /// The scaled candidate each robot runs.
+    running: Vec<SearchParams>,
+    /// For each robot, the robots that have it as a neighbour (who hears its broadcasts).
+    listeners: Vec<Vec<usize>>,
+    /// The world step whose samples were taken last (the boundary sample of an iteration
+    /// is taken at the end of the one before).
+    sampled_step: Option<u64>,
+    lost_robots: Vec<usize>,
+    lost_at_step: Option<u64>,
+    reports: Reports,
+    /// Non-finite samples by nominal evaluation (world step / steps per evaluation).
+    rejected_samples: BTreeMap<u64, u64>,
+    /// Every robot's first action, until `Adaptation::start_own_clocks` applies it.
+    first: Vec<AdapterAction>,
+    /// Neighbour states refused (late or repeated), over the run.
+    pub rejected_states: u64,
+    /// Particle moves made without some neighbour's state, over the run.
+    pub moves_missing_neighbours: u64,
+}
+
+impl OwnClocks {
+    pub(super) fn new(
+        config: &ExperimentConfig,
+        rngs: Vec<Pcg64Mcg>,
+    ) -> Result<Self, AdaptationError> {
+        let n = config.world.robots;
+        let dt = config.world.control_step_s;
+        let adapter_config = AdapterConfig {
+            evaluation_s: config.steps_per_evaluation() as f64,
+            max_intensity: config.world.emission.max_intensity,
+            neighbour_timeout_s: control_steps(config.robots.neighbour_timeout_s, dt),
+        };
+        let mut adapters = Vec::with_capacity(n);
+        let mut first = Vec::with_capacity(n);
+        for (i, rng) in rngs.into_iter().enumerate() {
+            let (adapter, action) = RobotAdapter::new(
+                i,
+                n,
+                config.neighbourhood,
+                config.pso.clone(),
+                adapter_config,
+                rng,
+                0.0,
+            )?;
+            adapters.push(adapter);
+            first.push(action);
+        }
+        let mut listeners = vec![Vec::new(); n];
+        for (j, a) in adapters.iter().enumerate() {
+            for &i in a.neighbours() {
+                listeners[i].push(j);
+            }
+        }
+        let lost_robots = chosen_robots(config.seed, LOST, n, config.robots.lost);
+        let s = config.steps_per_evaluation();
+        let lost_at_step = (config.robots.lost > 0)
+            .then(|| 2 * s * config.robots.lost_at_iteration as u64 + s / 2);
+        let placeholder = config
+            .param_ranges
+            .scale(&[0.5; epuck_search::PARAM_COUNT])?;
+        Ok(Self {
+            adapters,
+            own_steps: vec![0; n],
+            running: vec![placeholder; n],
+            listeners,
+            sampled_step: None,
+            lost_robots,
+            lost_at_step,
+            reports: Reports::default(),
+            rejected_samples: BTreeMap::new(),
+            first,
+            rejected_states: 0,
+            moves_missing_neighbours: 0,
+        })
+    }
+
+    pub(super) fn particles(&self) -> Vec<&Particle> {
+        self.adapters.iter().map(RobotAdapter::particle).collect()
+    }
+}
+
+impl Adaptation {
+    fn own(&mut self) -> &mut OwnClocks {
+        match &mut self.pso {
+            Pso::OwnClocks(own) => own,
+            Pso::Shared(_) => unreachable!("called only with robots on their own clocks"),
+        }
+    }
+
+    /// Every robot runs its first candidate (nothing with a shared clock: the shared-clock
+    /// evaluation sets the controllers itself).
+    pub(super) fn start_own_clocks(&mut self) -> Result<(), AdaptationError> {
+        let Pso::OwnClocks(own) = &mut self.pso else {
+            return Ok(());
+        };
+        let first = std::mem::take(&mut own.first);
+        let mut outbox = VecDeque::new();
+        for (i, action) in first.into_iter().enumerate() {
+            self.apply(i, vec![action], &mut outbox)?;
+        }
+        self.deliver(outbox)
+    }
+
+    /// Carry out robot `i`'s adapter's actions.
+    fn apply(
+        &mut self,
+        i: usize,
+        actions: Vec<AdapterAction>,
+        outbox: &mut VecDeque<ParticleMessage>,
+    ) -> Result<(), AdaptationError> {
+        for action in actions {
+            match action {
+                AdapterAction::Run { candidate, .. } => {
+                    // A fresh controller, as at the start of every shared-clock evaluation.
+                    let params = self.config.param_ranges.scale(&candidate)?;
+                    self.controllers[i].set_params(params);
+                    self.controllers[i].reset();
+                    if self.shares_intensity() {
+                        self.world.set_shared_intensity(i, None);
+                    }
+                    self.own().running[i] = params;
+                }
+                AdapterAction::Broadcast(msg) => outbox.push_back(msg),
+                AdapterAction::Evaluated {
+                    evaluation,
+                    fitness,
+                    ..
+                } => {
+                    let own = self.own();
+                    match evaluation {
+                        EvaluationKind::PersonalBest => {
+                            own.reports.personal_best.push((i, fitness));
+                        }
+                        EvaluationKind::NewPosition => {
+                            let params = own.running[i];
+                            own.reports.new_position.push((i, fitness, params));
+                        }
+                    }
+                }
+                AdapterAction::Moved { missing, .. } => {
+                    if !missing.is_empty() {
+                        self.own().moves_missing_neighbours += 1;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Hand every broadcast to the robots that listen to its sender, in the step it was
+    /// sent, and what they answer with, until nothing is left.
+    fn deliver(&mut self, mut outbox: VecDeque<ParticleMessage>) -> Result<(), AdaptationError> {
+        while let Some(msg) = outbox.pop_front() {
+            let listeners = self.own().listeners[msg.robot_id].clone();
+            for j in listeners {
+                if self.lost[j] {
+                    continue;
+                }
+                let own = self.own();
+                // The listener's clock: the time of its latest sample.
+                let now = own.own_steps[j].saturating_sub(1) as f64;
+                match own.adapters[j].on_neighbour(now, msg.clone()) {
+                    Ok(actions) => self.apply(j, actions, &mut outbox)?,
+                    Err(_) => own.rejected_states += 1,
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The start of a world step: robots due to be lost are lost, then every robot due
+    /// takes its sample (once per step).
+    fn begin_step(&mut self) -> Result<(), AdaptationError> {
+        let step = self.world.steps();
+        if self.own().lost_at_step == Some(step) {
+            self.lose()?;
+        }
+        if self.own().sampled_step == Some(step) {
+            return Ok(());
+        }
+        let per_evaluation = self.config.steps_per_evaluation();
+        let mut outbox = VecDeque::new();
+        for i in 0..self.lost.len() {
+            if !self.due(i, step) {
+                continue;
+            }
+            let intensity = self.world.intensity(i);
+            let own = self.own();
+            let now = own.own_steps[i] as f64;
+            own.own_steps[i] += 1;
+            if !intensity.is_finite() {
+                *own.rejected_samples
+                    .entry(step / per_evaluation)
+                    .or_default() += 1;
+            }
+            // A timeout first: a robot that moves on it measures this sample already.
+            let mut actions = own.adapters[i].poll(now);
+            actions.extend(own.adapters[i].on_sample(now, intensity));
+            self.apply(i, actions, &mut outbox)?;
+        }
+        self.deliver(outbox)?;
+        self.own().sampled_step = Some(step);
+        Ok(())
+    }
+
+    /// `robots.lost`: the chosen robots stop for good; everyone else stops waiting for them.
+    fn lose(&mut self) -> Result<(), AdaptationError> {
+        let lost = self.own().lost_robots.clone();
+        for &i in &lost {
+            self.lost[i] = true;
+            self.commands[i] = VelocityCommand::STOP;
+        }
+        let mut outbox = VecDeque::new();
+        for j in 0..self.lost.len() {
+            if self.lost[j] {
+                continue;
+            }
+            let own = self.own();
+            let now = own.own_steps[j].saturating_sub(1) as f64;
+            let actions = own.adapters[j].set_unresponsive(now, lost.iter().copied());
+            self.apply(j, actions, &mut outbox)?;
+        }
+        self.deliver(outbox)
+    }
+
+    /// One nominal iteration (2 × steps per evaluation world steps) of robots on their own
+    /// clocks, and its record (module docs).
+    pub(super) fn run_iteration_own_clocks(&mut self) -> Result<IterationOutcome, AdaptationError> {
+        debug_assert_eq!(self.config.between_evaluations, BetweenEvaluations::Keep);
+        let per_evaluation = self.config.steps_per_evaluation();
+        let mut found = [self.world.targets_found(); 3];
+        for half in 0..2 {
+            for _ in 0..per_evaluation {
+                self.begin_step()?;
+                self.step_controllers::<false>();
+                self.world.step(&self.commands)?;
+            }
+            found[half + 1] = self.world.targets_found();
+        }
+        let phase = self.phase;
+        // The next iteration's targets are in place before its first sample, as the
+        // shared-clock driver places them before its first evaluation's first sample.
+        let next = self.config.scenario.phase_index_at(self.iteration + 1);
+        if self.iteration + 1 < self.config.iterations && next != self.phase {
+            self.phase = next;
+            let phases = &self.config.scenario.phases;
+            self.world
+                .begin_evaluation(&phases[next], true, BetweenEvaluations::Keep)?;
+        }
+        // The boundary sample ends this iteration's last evaluations.
+        self.begin_step()?;
+        let order = self.config.pso.evaluation_order;
+        let first_evaluation = 2 * self.iteration as u64;
+        let own = self.own();
+        let reports = std::mem::take(&mut own.reports);
+        let mut evaluation = |kind: EvaluationKind, individual: Vec<f64>| {
+            let half = kind.index(order) as usize;
+            Evaluation {
+                individual,
+                targets_found: found[half + 1] - found[half],
+                rejected_samples: own
+                    .rejected_samples
+                    .remove(&(first_evaluation + half as u64))
+                    .unwrap_or(0),
+            }
+        };
+        let personal_best = evaluation(
+            EvaluationKind::PersonalBest,
+            reports.personal_best.iter().map(|r| r.1).collect(),
+        );
+        let new_position = evaluation(
+            EvaluationKind::NewPosition,
+            reports.new_position.iter().map(|r| r.1).collect(),
+        );
+        let mut robots: Vec<usize> = reports
+            .personal_best
+            .iter()
+            .map(|r| r.0)
+            .chain(reports.new_position.iter().map(|r| r.0))
+            .collect();
+        robots.sort_unstable();
+        robots.dedup();
+        let (best_particle, best) = self.best_particle();
+        Ok(IterationOutcome {
+            iteration: self.iteration,
+            phase,
+            best_personal_best_fitness: best.personal_best_fitness(),
+            best_particle,
+            personal_best,
+            new_position,
+            new_position_params: reports.new_position.iter().map(|r| r.2).collect(),
+            sim_time_s: self.world.time_s(),
+            robots: robots.len(),
+        })
+    }
+}
