@@ -600,6 +600,8 @@ fn sensitivity_tiny_end_to_end_threads_shards_and_resume() {
         (
             std::fs::read_to_string(out.join("sensitivity.csv")).unwrap(),
             std::fs::read_to_string(out.join("SENSITIVITY.md")).unwrap(),
+            std::fs::read_to_string(out.join("curves.csv")).unwrap(),
+            std::fs::read_to_string(out.join("pairs.csv")).unwrap(),
         )
     };
     let one = dir.path().join("one");
@@ -613,7 +615,25 @@ fn sensitivity_tiny_end_to_end_threads_shards_and_resume() {
         "{}",
         reference.1
     );
-    for f in ["tornado-group-change.png", "tornado-group-change.svg"] {
+    // 4 cells × 2 neighbourhoods × 6 iterations of curves; 3 cells against the default.
+    assert_eq!(
+        reference.2.lines().count(),
+        1 + 4 * 2 * 6,
+        "{}",
+        reference.2
+    );
+    assert_eq!(reference.3.lines().count(), 1 + 3 * 2, "{}", reference.3);
+    assert!(
+        reference.3.contains("overshoot,default,ibest,2,"),
+        "{}",
+        reference.3
+    );
+    for f in [
+        "tornado-group-change.png",
+        "tornado-group-change.svg",
+        "curves-group-ibest.png",
+        "curves-group-gbest.svg",
+    ] {
         assert!(one.join("figures").join(f).metadata().unwrap().len() > 0);
     }
     let two = dir.path().join("two");

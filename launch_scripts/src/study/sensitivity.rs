@@ -12,7 +12,7 @@ use anyhow::{Result, bail};
 use epuck_interfaces::config::{
     Avoidance, BetweenEvaluations, EvaluationOrder, ExperimentConfig, FirstIteration,
     FoundMeasuredFrom, IntensityCap, NeighbourComparison, Scenario, SharedIntensity, StepOdometry,
-    TurnPrecision,
+    Synchrony, TurnPrecision,
 };
 use pso_adapter::Neighbourhood;
 use serde::{Deserialize, Serialize};
@@ -199,6 +199,33 @@ pub fn all_factors() -> Vec<Factor> {
                 level("best of two", nothing),
                 level("mean of two", |c| {
                     c.pso.first_iteration = FirstIteration::MeanOfTwo
+                }),
+            ],
+        },
+        Factor {
+            name: "synchrony",
+            key: "pso.synchrony",
+            levels: vec![
+                level("synchronous", nothing),
+                level("asynchronous", |c| {
+                    c.pso.synchrony = Synchrony::Asynchronous
+                }),
+            ],
+        },
+        Factor {
+            // Issue #10: a fifth of the robots lost a fifth into the run (20 % at iteration
+            // 20 of the paper's 100), or a fifth with controllers at half speed.
+            name: "robots",
+            key: "robots",
+            levels: vec![
+                level("all well", nothing),
+                level("a fifth lost at a fifth of the run", |c| {
+                    c.robots.lost = c.world.robots / 5;
+                    c.robots.lost_at_iteration = c.iterations / 5;
+                }),
+                level("a fifth at half speed", |c| {
+                    c.robots.slowed = c.world.robots / 5;
+                    c.robots.slowdown = 2;
                 }),
             ],
         },
@@ -484,6 +511,144 @@ pub fn cell_rows(cell: &Cell) -> Option<Vec<LevelRow>> {
     Some(rows)
 }
 
+/// One point of a cell's mean curves (`curves.csv`): an iteration over the cell's runs of
+/// one neighbourhood, both evaluations of the iteration averaged; ± are standard errors
+/// over the runs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CurvePoint {
+    pub factor: String,
+    pub level: String,
+    pub neighbourhood: String,
+    pub iteration: usize,
+    pub group_mean: f64,
+    pub group_sem: f64,
+    pub individual_mean: f64,
+    pub individual_sem: f64,
+    /// Robots with a result in the iteration, mean over the runs.
+    pub robots_mean: f64,
+}
+
+/// The stored runs of `cell` by neighbourhood index and run, or `None` if some are missing.
+fn records_by_job(cell: &Cell) -> Option<Vec<(crate::reproduction::grid::Job, RunRecord)>> {
+    let loaded = load_all(&cell.dir, &cell.grid);
+    loaded.missing.is_empty().then_some(loaded.records)
+}
+
+/// The mean curves of one cell, or `None` if some of its runs are not stored yet.
+pub fn cell_curves(cell: &Cell) -> Option<Vec<CurvePoint>> {
+    let records = records_by_job(cell)?;
+    let mut points = Vec::new();
+    for (n, nb) in cell.grid.neighbourhoods.iter().enumerate() {
+        let runs: Vec<&RunRecord> = records
+            .iter()
+            .filter(|(j, _)| j.neighbourhood == n)
+            .map(|(_, r)| r)
+            .collect();
+        let iterations = runs.iter().map(|r| r.iterations.len()).min().unwrap_or(0);
+        for i in 0..iterations {
+            let of = |f: &dyn Fn(&IterationRow) -> f64| {
+                crate::experiment::stats::mean_and_sem(
+                    &runs.iter().map(|r| f(&r.iterations[i])).collect::<Vec<_>>(),
+                )
+            };
+            let (group_mean, group_sem) = of(&both_group);
+            let (individual_mean, individual_sem) = of(&both_individual);
+            points.push(CurvePoint {
+                factor: cell.factor.clone(),
+                level: cell.level.clone(),
+                neighbourhood: nb.to_string(),
+                iteration: i,
+                group_mean,
+                group_sem,
+                individual_mean,
+                individual_sem,
+                robots_mean: of(&|r: &IterationRow| r.robots as f64).0,
+            });
+        }
+    }
+    Some(points)
+}
+
+/// A cell against another on the same seeds (`pairs.csv`): the mean of the per-run
+/// differences (cell − against) of the final average group fitness (last
+/// [`FINAL_WINDOW`] iterations) and of the best-found group fitness, with 95 % confidence
+/// half-widths of the paired differences.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PairRow {
+    pub factor: String,
+    pub level: String,
+    /// The cell compared with: `default`, or for a combination each of its one-factor cells.
+    pub against: String,
+    pub neighbourhood: String,
+    pub runs: usize,
+    pub final_average_group_diff: f64,
+    pub final_average_group_diff_ci95: f64,
+    pub best_found_group_diff: f64,
+    pub best_found_group_diff_ci95: f64,
+}
+
+fn final_average_group(r: &RunRecord) -> f64 {
+    let w = &r.iterations[r.iterations.len().saturating_sub(FINAL_WINDOW)..];
+    w.iter().map(both_group).sum::<f64>() / w.len().max(1) as f64
+}
+
+/// `cell` against `against`, run by run (the same job has the same seed in every cell), or
+/// `None` if some runs of either are not stored yet.
+pub fn paired(cell: &Cell, against: &Cell) -> Option<Vec<PairRow>> {
+    let (a, b) = (records_by_job(cell)?, records_by_job(against)?);
+    let rows = cell
+        .grid
+        .neighbourhoods
+        .iter()
+        .enumerate()
+        .map(|(n, nb)| {
+            let diffs: Vec<(f64, f64)> = a
+                .iter()
+                .filter(|(j, _)| j.neighbourhood == n)
+                .filter_map(|(j, ra)| {
+                    let (_, rb) = b.iter().find(|(k, _)| k == j)?;
+                    Some((
+                        final_average_group(ra) - final_average_group(rb),
+                        ra.best_found.group_fitness_mean() - rb.best_found.group_fitness_mean(),
+                    ))
+                })
+                .collect();
+            let fa = estimate(&diffs.iter().map(|d| d.0).collect::<Vec<_>>());
+            let bf = estimate(&diffs.iter().map(|d| d.1).collect::<Vec<_>>());
+            PairRow {
+                factor: cell.factor.clone(),
+                level: cell.level.clone(),
+                against: against.level.clone(),
+                neighbourhood: nb.to_string(),
+                runs: diffs.len(),
+                final_average_group_diff: fa.mean,
+                final_average_group_diff_ci95: fa.ci95,
+                best_found_group_diff: bf.mean,
+                best_found_group_diff_ci95: bf.ci95,
+            }
+        })
+        .collect();
+    Some(rows)
+}
+
+/// The comparisons of a study: every cell against the default; a combination also against
+/// each of its one-factor cells (what the other factor changes given this one).
+pub fn comparisons(cells: &[Cell]) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    for (i, c) in cells.iter().enumerate().skip(1) {
+        out.push((i, 0));
+        if let Some((la, lb)) = c.level.split_once(" + ") {
+            let (fa, fb) = c.factor.split_once(" × ").unwrap_or_default();
+            for (f, l) in [(fa, la), (fb, lb)] {
+                if let Some(k) = cells.iter().position(|p| p.factor == f && p.level == l) {
+                    out.push((i, k));
+                }
+            }
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -591,6 +756,21 @@ mod tests {
                 serde_json::from_str(&serde_json::to_string(&c.grid).unwrap()).unwrap();
             assert_eq!(back, c.grid, "{}", c.dir.display());
         }
+        // Every cell against the default; a combination also against its two parents.
+        assert_eq!(
+            comparisons(&cells),
+            [
+                (1, 0),
+                (2, 0),
+                (3, 0),
+                (4, 0),
+                (4, 1),
+                (4, 2),
+                (5, 0),
+                (5, 1),
+                (5, 3)
+            ]
+        );
         let mut expect = ExperimentConfig::default();
         expect.model.controller.turn = TurnPrecision::Overshoot;
         expect.world.emission.found_radius_m *= 2.0;
