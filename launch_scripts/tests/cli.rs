@@ -89,6 +89,51 @@ fn same_seed_identical_csv_different_seed_differs() {
     assert_ne!(a, r);
 }
 
+/// `swarm adapt` with robots lost and the asynchronous PSO: the rows say how many robots
+/// took part, the final line which robots were lost and how often a particle moved without
+/// some neighbour's state.
+#[test]
+fn adapt_with_lost_robots_and_asynchronous_pso() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("lost.toml");
+    std::fs::write(
+        &config,
+        "[pso]\nsynchrony = \"asynchronous\"\n[robots]\nlost = 3\nlost_at_iteration = 1\n",
+    )
+    .unwrap();
+    let out = dir.path().join("run");
+    let o = swarm(&[
+        "adapt",
+        "--config",
+        config.to_str().unwrap(),
+        "--robots",
+        "12",
+        "--iterations",
+        "3",
+        "--evaluation-s",
+        "10",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The robots `swarm launch --fail-robots 3@iteration:1` would kill (seed 1).
+    let lost = launch_scripts::experiment::adaptation::chosen_robots(1, 0, 12, 3);
+    assert!(
+        stdout.contains("robots on their own clocks:")
+            && stdout.contains(&format!("lost {lost:?}, slowed []")),
+        "{stdout}"
+    );
+    let csv = std::fs::read_to_string(out.join("iterations.csv")).unwrap();
+    let robots: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.rsplit(',').next().unwrap())
+        .collect();
+    assert_eq!(robots, ["12", "9", "9"], "{csv}");
+}
+
 #[test]
 fn existing_output_is_refused_without_force() {
     let dir = tempfile::tempdir().unwrap();

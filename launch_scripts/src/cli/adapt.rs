@@ -127,6 +127,14 @@ pub fn adapt(args: &AdaptArgs) -> Result<()> {
             recorder.dir().display()
         );
     }
+    if let Some((missing, refused)) = adaptation.own_clock_counts() {
+        println!(
+            "robots on their own clocks: {missing} particle moves without some neighbour's \
+             state, {refused} neighbour states refused (late or repeated); lost {:?}, slowed {:?}",
+            adaptation.lost_robots(),
+            adaptation.slowed_robots()
+        );
+    }
     Ok(())
 }
 

@@ -261,6 +261,15 @@ impl Adaptation {
         }
     }
 
+    /// With robots on their own clocks: particle moves made without some neighbour's state
+    /// and neighbour states refused (late or repeated), over the run so far.
+    pub fn own_clock_counts(&self) -> Option<(u64, u64)> {
+        match &self.pso {
+            Pso::Shared(_) => None,
+            Pso::OwnClocks(own) => Some((own.moves_missing_neighbours, own.rejected_states)),
+        }
+    }
+
     /// The robots lost so far.
     pub fn lost_robots(&self) -> Vec<usize> {
         (0..self.lost.len()).filter(|&i| self.lost[i]).collect()
