@@ -302,3 +302,60 @@ fn respawn_is_refused_with_own_clocks() {
     );
     assert!(Adaptation::new(c).is_err());
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 128, ..Default::default() })]
+
+    /// Random robots lost and slowed, timeouts, synchronies and orders on tiny swarms: a
+    /// configuration is refused with an error or runs to the end without a panic, every
+    /// record holds at least one robot and no more than the swarm, and the best found is a
+    /// robot that was not lost.
+    #[test]
+    fn robots_on_their_own_clocks_never_panic(
+        robots in 2usize..9,
+        iterations in 1usize..5,
+        steps in 1u32..12,
+        lost in 0usize..4,
+        lost_at_iteration in 0usize..4,
+        slowed in 0usize..5,
+        slowdown in 1u32..5,
+        neighbour_timeout_s in 0.0f64..2.0,
+        asynchronous in proptest::bool::ANY,
+        position_first in proptest::bool::ANY,
+        seed in 0u64..1000,
+    ) {
+        let mut c = ExperimentConfig {
+            iterations,
+            evaluation_s: f64::from(steps) * 0.064,
+            seed,
+            ..ExperimentConfig::default()
+        };
+        c.world.robots = robots;
+        c.robots = epuck_interfaces::config::RobotsConfig {
+            neighbour_timeout_s,
+            lost,
+            lost_at_iteration,
+            slowed,
+            slowdown,
+            own_clocks: true,
+        };
+        if asynchronous {
+            c.pso.synchrony = Synchrony::Asynchronous;
+        }
+        if position_first {
+            c.pso.evaluation_order = EvaluationOrder::PositionFirst;
+        }
+        let Ok(mut a) = Adaptation::new(c.clone()) else {
+            proptest::prop_assert!(Adaptation::check(&c).is_err());
+            return Ok(());
+        };
+        while !a.is_done() {
+            let o = a.run_iteration().unwrap();
+            proptest::prop_assert!((1..=robots).contains(&o.robots), "{}", o.robots);
+            proptest::prop_assert!(!a.lost_robots().contains(&o.best_particle));
+        }
+        let best = a.best_found(1, 1).unwrap();
+        proptest::prop_assert!(!a.lost_robots().contains(&best.particle));
+        proptest::prop_assert_eq!(a.lost_robots().len(), lost);
+    }
+}
