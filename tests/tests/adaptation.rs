@@ -306,10 +306,10 @@ fn respawn_is_refused_with_own_clocks() {
 proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig { cases: 128, ..Default::default() })]
 
-    /// Random robots lost and slowed, timeouts, synchronies and orders on tiny swarms: a
-    /// configuration is refused with an error or runs to the end without a panic, every
-    /// record holds at least one robot and no more than the swarm, and the best found is a
-    /// robot that was not lost.
+    /// Random robots lost and slowed, timeouts (up to 1.2 evaluations), synchronies and
+    /// orders on tiny swarms: a configuration is refused with an error or runs to the end
+    /// without a panic, every record holds at least one robot and no more than the swarm,
+    /// and the best found is a robot that was not lost.
     #[test]
     fn robots_on_their_own_clocks_never_panic(
         robots in 2usize..9,
@@ -319,7 +319,7 @@ proptest::proptest! {
         lost_at_iteration in 0usize..4,
         slowed in 0usize..5,
         slowdown in 1u32..5,
-        neighbour_timeout_s in 0.0f64..2.0,
+        timeout_per_evaluation in 0.0f64..1.2,
         asynchronous in proptest::bool::ANY,
         position_first in proptest::bool::ANY,
         seed in 0u64..1000,
@@ -332,7 +332,7 @@ proptest::proptest! {
         };
         c.world.robots = robots;
         c.robots = epuck_interfaces::config::RobotsConfig {
-            neighbour_timeout_s,
+            neighbour_timeout_s: timeout_per_evaluation * c.evaluation_s,
             lost,
             lost_at_iteration,
             slowed,

@@ -251,6 +251,19 @@ impl ExperimentConfig {
             ));
         }
         self.robots.validate(self.world.robots, self.iterations)?;
+        if self.robots.slowed > 0 && u64::from(self.robots.slowdown) > self.steps_per_evaluation() {
+            // A slowed robot must take a sample in every evaluation the swarm runs together
+            // (the best-found selection's).
+            return Err(ConfigError::invalid(
+                "robots.slowdown",
+                format!(
+                    "{} is more than the {} control steps of an evaluation: a slowed robot \
+                     would measure nothing in some",
+                    self.robots.slowdown,
+                    self.steps_per_evaluation()
+                ),
+            ));
+        }
         if !(1..=limits::MAX_ITERATIONS).contains(&self.iterations) {
             return Err(ConfigError::invalid(
                 "iterations",

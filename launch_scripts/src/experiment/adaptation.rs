@@ -120,6 +120,8 @@ pub enum AdaptationError {
     NoSamples { robot: usize },
     #[error("expected {expected} parameter sets (one per robot), got {got}")]
     ParamCount { expected: usize, got: usize },
+    #[error("no robot finished an evaluation of each kind in iteration {iteration}")]
+    EmptyIteration { iteration: usize },
 }
 
 /// How the particles move.
@@ -172,6 +174,20 @@ impl Adaptation {
                 "respawn needs an evaluation boundary all robots share; robots on their own \
                  clocks (robots.lost, robots.slowed, robots.own_clocks, asynchronous PSO) \
                  have none: use keep",
+            )
+            .into());
+        }
+        if Self::uses_own_clocks(config) && config.robots.neighbour_timeout_s >= config.evaluation_s
+        {
+            // Evaluations keep their schedule through a wait, so a robot that waited an
+            // evaluation or longer would have lost the whole next one.
+            return Err(ConfigError::invalid(
+                "robots.neighbour_timeout_s",
+                format!(
+                    "({} s) must be shorter than an evaluation ({} s) with robots on their own \
+                     clocks",
+                    config.robots.neighbour_timeout_s, config.evaluation_s
+                ),
             )
             .into());
         }

@@ -189,7 +189,7 @@ impl<R: Rng> AdapterCore<R> {
             return Vec::new();
         };
         let actions = adapter.set_unresponsive(now, self.unresponsive.iter().copied());
-        self.outputs(actions, true)
+        self.outputs(actions)
     }
 
     pub fn setup(&self) -> &AdapterSetup {
@@ -251,16 +251,12 @@ impl<R: Rng> AdapterCore<R> {
         let Some(adapter) = self.adapter.as_mut() else {
             return Ok(Vec::new());
         };
-        // `on_sample` measures the sample itself when the particle moves within it; a move
-        // on a timeout (`poll`) comes after the sample was passed over while waiting.
+        // A timeout first, so that a robot that moves on it measures this sample (the
+        // adapter itself gives the next evaluation the boundary sample it begins with,
+        // however late the move).
+        actions.extend(adapter.poll(now));
         actions.extend(adapter.on_sample(now, intensity));
-        let mut out = self.outputs(actions, false);
-        let Some(adapter) = self.adapter.as_mut() else {
-            return Ok(out);
-        };
-        let polled = adapter.poll(now);
-        out.extend(self.outputs(polled, true));
-        Ok(out)
+        Ok(self.outputs(actions))
     }
 
     /// A message on the neighbourhood topic. Our own and other non-neighbours' are
@@ -285,16 +281,13 @@ impl<R: Rng> AdapterCore<R> {
             },
         };
         let actions = adapter.on_neighbour(now, message)?;
-        Ok(self.outputs(actions, true))
+        Ok(self.outputs(actions))
     }
 
-    /// Turn actions into outputs. `refeed`: the actions come after the last sample was
-    /// handled while waiting (a neighbour's message, a timeout), so an evaluation that
-    /// starts now is given that sample as its first.
-    fn outputs(&mut self, actions: Vec<AdapterAction>, refeed: bool) -> Vec<Output> {
+    /// Turn actions into outputs.
+    fn outputs(&mut self, actions: Vec<AdapterAction>) -> Vec<Output> {
         let mut out = Vec::with_capacity(actions.len());
-        let mut queue = std::collections::VecDeque::from(actions);
-        while let Some(action) = queue.pop_front() {
+        for action in actions {
             match action {
                 AdapterAction::Run {
                     iteration,
@@ -339,15 +332,6 @@ impl<R: Rng> AdapterCore<R> {
                 AdapterAction::Moved { iteration, missing } => {
                     if !missing.is_empty() {
                         out.push(Output::MovedWithout { iteration, missing });
-                    }
-                    // The new evaluation starts at the last sample; if that sample was
-                    // handled while waiting, it was not measured: measure it now.
-                    if refeed
-                        && let (Some(adapter), Some((t, intensity))) =
-                            (self.adapter.as_mut(), self.last_sample)
-                    {
-                        let follow = adapter.on_sample(t, intensity);
-                        queue.extend(follow);
                     }
                 }
             }
@@ -438,7 +422,7 @@ mod tests {
 
     /// Particle states as the cores have them after `iterations`, with every broadcast
     /// delivered after all robots handled the sample that produced it (so particles move on
-    /// neighbour messages, the path with the re-fed sample).
+    /// neighbour messages, after the sample that begins their next evaluation).
     fn distributed(iterations: u64) -> Vec<(ParticleState, Vec<f64>)> {
         let mut cores: Vec<_> = (0..ROBOTS)
             .map(|i| AdapterCore::new(setup(i), rng(i)).unwrap())

@@ -340,6 +340,13 @@ impl Adaptation {
             EvaluationKind::NewPosition,
             reports.new_position.iter().map(|r| r.1).collect(),
         );
+        if personal_best.individual.is_empty() || new_position.individual.is_empty() {
+            // Cannot happen with a valid configuration (`Adaptation::check`): a robot at full
+            // speed survives, and it ends an evaluation of each kind in every iteration.
+            return Err(AdaptationError::EmptyIteration {
+                iteration: self.iteration,
+            });
+        }
         let mut robots: Vec<usize> = reports
             .personal_best
             .iter()
