@@ -38,7 +38,9 @@ pub struct SensitivityArgs {
     /// matter most).
     #[arg(long, value_delimiter = ',')]
     pub combine: Vec<String>,
-    /// Only redraw the tornado chart and SENSITIVITY.md from the directory's sensitivity.csv.
+    /// Only redraw the tornado chart and SENSITIVITY.md from the directory's sensitivity.csv
+    /// (curves.csv, PAIRS.md and the curve figures need the runs: rerun the study's
+    /// command, which runs only what is not stored).
     #[arg(long)]
     pub replot: bool,
     /// Print every factor with its levels and key, then exit.
