@@ -466,13 +466,7 @@ pub fn cell_rows(cell: &Cell) -> Option<Vec<LevelRow>> {
                 .collect();
             let (is, ie, ic) = change(&records, start, both_individual);
             let (gs, ge, gc) = change(&records, start, both_group);
-            let finals: Vec<f64> = records
-                .iter()
-                .map(|r| {
-                    let w = &r.iterations[r.iterations.len().saturating_sub(FINAL_WINDOW)..];
-                    w.iter().map(both_group).sum::<f64>() / w.len().max(1) as f64
-                })
-                .collect();
+            let finals: Vec<f64> = records.iter().map(|r| final_average_group(r)).collect();
             let best: Vec<f64> = records
                 .iter()
                 .map(|r| r.best_found.group_fitness_mean())
@@ -587,6 +581,7 @@ pub struct PairRow {
     pub best_found_group_diff_ci95: f64,
 }
 
+/// The mean group fitness of a run's last [`FINAL_WINDOW`] iterations, both evaluations.
 fn final_average_group(r: &RunRecord) -> f64 {
     let w = &r.iterations[r.iterations.len().saturating_sub(FINAL_WINDOW)..];
     w.iter().map(both_group).sum::<f64>() / w.len().max(1) as f64
