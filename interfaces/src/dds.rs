@@ -175,6 +175,82 @@ pub fn block_on_local<F: std::future::Future>(future: F) -> Result<F::Output, Dd
     Ok(tokio::task::LocalSet::new().block_on(&runtime, future))
 }
 
+/// The SROS2 enclave directory a participant authenticates with, from ROS 2's environment
+/// variables: `None` unless `ROS_SECURITY_ENABLE` is `true`; then the directory
+/// `$ROS_SECURITY_KEYSTORE/enclaves/$ROS_SECURITY_ENCLAVE_OVERRIDE` (one enclave for every
+/// participant of a process; rclpy takes it from `--ros-args --enclave` or the same
+/// variable). Pure: the caller passes the variables.
+pub fn security_enclave(
+    enable: Option<&str>,
+    keystore: Option<&str>,
+    enclave: Option<&str>,
+) -> Result<Option<std::path::PathBuf>, String> {
+    match enable {
+        None | Some("") | Some("false") => return Ok(None),
+        Some("true") => {}
+        Some(other) => {
+            return Err(format!(
+                "ROS_SECURITY_ENABLE must be true or false, got {other:?}"
+            ));
+        }
+    }
+    let keystore = keystore
+        .filter(|k| !k.is_empty())
+        .ok_or("ROS_SECURITY_ENABLE=true needs ROS_SECURITY_KEYSTORE (a keystore directory)")?;
+    let enclave = enclave.filter(|e| !e.is_empty()).ok_or(
+        "ROS_SECURITY_ENABLE=true needs ROS_SECURITY_ENCLAVE_OVERRIDE (the enclave, e.g. /swarm)",
+    )?;
+    let relative = enclave
+        .strip_prefix('/')
+        .filter(|r| {
+            !r.split('/')
+                .any(|part| part.is_empty() || part == ".." || part == ".")
+        })
+        .ok_or_else(|| {
+            format!("ROS_SECURITY_ENCLAVE_OVERRIDE: {enclave:?} is not an enclave name like /swarm")
+        })?;
+    let dir = std::path::Path::new(keystore)
+        .join("enclaves")
+        .join(relative);
+    if !dir.join("cert.pem").is_file() {
+        return Err(format!(
+            "{}: no enclave there (expected cert.pem, key.pem, governance.p7s, permissions.p7s; \
+             tools/make-keystore makes them)",
+            dir.display()
+        ));
+    }
+    Ok(Some(dir))
+}
+
+/// A DDS participant on `domain_id`, secured when ROS 2's security variables say so
+/// ([`security_enclave`]). Every participant of our nodes and of the launcher is made here.
+pub fn new_context(domain_id: u16) -> Result<ros2_client::Context, DdsError> {
+    let var = |name| std::env::var(name).ok();
+    let enclave = security_enclave(
+        var("ROS_SECURITY_ENABLE").as_deref(),
+        var("ROS_SECURITY_KEYSTORE").as_deref(),
+        var("ROS_SECURITY_ENCLAVE_OVERRIDE").as_deref(),
+    )
+    .map_err(DdsError::Dds)?;
+    #[allow(unused_mut)]
+    let mut options = ros2_client::ContextOptions::new().domain_id(domain_id);
+    if let Some(dir) = enclave {
+        #[cfg(feature = "security")]
+        {
+            options = options.enable_security(dir, String::new());
+        }
+        #[cfg(not(feature = "security"))]
+        {
+            return Err(DdsError::Dds(format!(
+                "ROS_SECURITY_ENABLE=true (enclave {}), but this build has no DDS Security: \
+                 build with --features security",
+                dir.display()
+            )));
+        }
+    }
+    ros2_client::Context::with_options(options).map_err(dds("create DDS participant"))
+}
+
 /// The shared end of a node binary's `main`, once its settings are resolved: a DDS
 /// participant on `domain_id`, SIGINT/SIGTERM turning `stop` true (a second signal exits at
 /// once with 130), [`block_on_local`] running `run`, and the node's summary as one JSON line
@@ -191,12 +267,10 @@ where
     Fut: std::future::Future<Output = Result<S, DdsError>>,
 {
     use std::process::ExitCode;
-    let context = match ros2_client::Context::with_options(
-        ros2_client::ContextOptions::new().domain_id(domain_id),
-    ) {
+    let context = match new_context(domain_id) {
         Ok(c) => c,
         Err(e) => {
-            eprintln!("{exe}: create DDS participant: {e:?}");
+            eprintln!("{exe}: {e}");
             return ExitCode::FAILURE;
         }
     };
@@ -242,4 +316,36 @@ where
     let args = A::parse_from(own);
     let domain = std::env::var("ROS_DOMAIN_ID").ok();
     resolve(&args, &ros, domain.as_deref()).map_err(fail)
+}
+
+#[cfg(test)]
+mod security_tests {
+    use super::security_enclave;
+
+    #[test]
+    fn the_enclave_comes_from_ros_2s_variables() {
+        assert_eq!(security_enclave(None, None, None), Ok(None));
+        assert_eq!(security_enclave(Some("false"), Some("/k"), None), Ok(None));
+        let e = security_enclave(Some("yes"), None, None).unwrap_err();
+        assert!(e.contains("true or false"), "{e}");
+        let e = security_enclave(Some("true"), None, Some("/swarm")).unwrap_err();
+        assert!(e.contains("ROS_SECURITY_KEYSTORE"), "{e}");
+        let e = security_enclave(Some("true"), Some("/k"), None).unwrap_err();
+        assert!(e.contains("ROS_SECURITY_ENCLAVE_OVERRIDE"), "{e}");
+        for bad in ["swarm", "/../x", "/a//b", "/"] {
+            let e = security_enclave(Some("true"), Some("/k"), Some(bad)).unwrap_err();
+            assert!(e.contains("not an enclave name"), "{bad}: {e}");
+        }
+        let dir = std::env::temp_dir().join(format!("enclave-test-{}", std::process::id()));
+        let enclave = dir.join("enclaves/a/b");
+        std::fs::create_dir_all(&enclave).unwrap();
+        let e = security_enclave(Some("true"), dir.to_str(), Some("/a/b")).unwrap_err();
+        assert!(e.contains("no enclave there"), "{e}");
+        std::fs::write(enclave.join("cert.pem"), "x").unwrap();
+        assert_eq!(
+            security_enclave(Some("true"), dir.to_str(), Some("/a/b")),
+            Ok(Some(enclave))
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

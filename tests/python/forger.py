@@ -7,7 +7,8 @@ With rclpy and the colcon-built epuck_interfaces, for --seconds wall seconds at 
 - <ns>/search_parameters of every robot (transient local, as the adapters publish it):
   a step size of NaN.
 Every one must be rejected by the launcher's monitor, the adapters and the search nodes.
-Prints one JSON line with how many of each it sent.
+Prints one JSON line with how many of each it sent and the most subscribers its state
+publisher ever matched (`max_matched`), at the end or on SIGTERM.
 
 Run inside the private network namespace: tools/netns-run .venv-ros/bin/ros-env python ...
 """
@@ -15,6 +16,7 @@ Run inside the private network namespace: tools/netns-run .venv-ros/bin/ros-env 
 import argparse
 import json
 import math
+import signal
 import time
 
 import rclpy
@@ -55,8 +57,12 @@ def main():
         for i in range(args.robots)
     ]
     sent = {"nan_fitness": 0, "huge_fitness": 0, "unknown_robot": 0, "nan_step_size": 0}
+    max_matched = 0
+    stop = []
+    signal.signal(signal.SIGTERM, lambda *_: stop.append(True))
     end = time.monotonic() + args.seconds
-    while time.monotonic() < end:
+    while time.monotonic() < end and not stop:
+        max_matched = max(max_matched, states.get_subscription_count())
         for it in range(4):
             states.publish(state(1, it, math.nan))
             sent["nan_fitness"] += 1
@@ -74,7 +80,7 @@ def main():
             p.publish(m)
             sent["nan_step_size"] += 1
         rclpy.spin_once(node, timeout_sec=0.05)
-    print(json.dumps(sent), flush=True)
+    print(json.dumps({**sent, "max_matched": max_matched}), flush=True)
     node.destroy_node()
     rclpy.shutdown()
 

@@ -21,7 +21,7 @@ use epuck_interfaces::dds as shared;
 use epuck_interfaces::msg::epuck::{ParticleState, SwarmStatus, UnresponsiveRobots};
 use futures::StreamExt;
 use indicatif::ProgressBar;
-use ros2_client::{Context, ContextOptions, NodeName, NodeOptions};
+use ros2_client::{Context, NodeName, NodeOptions};
 use serde::Serialize;
 use tokio::sync::watch;
 
@@ -152,8 +152,7 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
         ),
         None => None,
     };
-    let context = Context::with_options(ContextOptions::new().domain_id(domain_id))
-        .map_err(|e| anyhow::anyhow!("create DDS participant: {e:?}"))?;
+    let context = epuck_interfaces::dds::new_context(domain_id)?;
     let mut recorder = RunRecorder::create(&options.out, config, options.force)?;
     let n = config.world.robots;
 
@@ -713,8 +712,7 @@ pub fn run_robot(config: &ExperimentConfig, robot_id: usize, robot: RobotOptions
         robot_start::pin_to_one_cpu(robot_id);
         robot_start::batch_scheduling();
     }
-    let context = Context::with_options(ContextOptions::new().domain_id(domain_id))
-        .map_err(|e| anyhow::anyhow!("create DDS participant: {e:?}"))?;
+    let context = epuck_interfaces::dds::new_context(domain_id)?;
     let (stop_tx, stop) = watch::channel(false);
     shared::on_interrupt("swarm robot", move || {
         let _ = stop_tx.send(true);
