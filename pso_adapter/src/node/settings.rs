@@ -77,8 +77,10 @@ pub struct Args {
     #[command(flatten)]
     pub experiment: ExperimentArgs,
     /// Sim seconds to wait for the neighbours' states before moving with those that came.
-    #[arg(long, default_value_t = Options::default().neighbour_timeout_s)]
-    pub neighbour_timeout_s: f64,
+    /// Default: the configuration's `robots.neighbour_timeout_s` (5 s unless the file says
+    /// otherwise), as for `swarm launch`.
+    #[arg(long, value_name = "SECONDS")]
+    pub neighbour_timeout_s: Option<f64>,
     /// Where the robot's intensity samples come from.
     #[arg(long, value_enum, default_value_t = Options::default().fitness_from)]
     pub fitness_from: FitnessFrom,
@@ -89,11 +91,14 @@ pub struct Args {
 }
 
 impl Args {
-    /// The flags' [`Options`], checked.
-    pub fn options(&self) -> Result<Options, String> {
+    /// The flags' [`Options`], checked; `experiment` gives the neighbour timeout the flag
+    /// does not.
+    pub fn options(&self, experiment: &ExperimentConfig) -> Result<Options, String> {
         Ok(Options {
             namespace_prefix: naming::normalise_prefix(&self.robot.namespace_prefix)?,
-            neighbour_timeout_s: self.neighbour_timeout_s,
+            neighbour_timeout_s: self
+                .neighbour_timeout_s
+                .unwrap_or(experiment.robots.neighbour_timeout_s),
             fitness_from: self.fitness_from,
             best_effort_inputs: self.best_effort_inputs,
         })
@@ -147,7 +152,7 @@ impl Settings {
         let mut s = Self::for_robot(
             &experiment,
             args.robot.robot_id,
-            args.options()?,
+            args.options(&experiment)?,
             naming::domain_id_from(ros_domain_id)?,
         )?;
         ros.check_node_name(NODE_NAME)?;
@@ -167,6 +172,34 @@ mod tests {
         all.extend_from_slice(argv);
         let a = Args::try_parse_from(all).map_err(|e| e.to_string())?;
         Settings::from_args(&a, &RosArgs::default(), None)
+    }
+
+    /// The neighbour timeout is the configuration's `robots.neighbour_timeout_s` unless the
+    /// flag gives one (one value for the node binary, `swarm launch` and the in-process run).
+    #[test]
+    fn the_neighbour_timeout_comes_from_the_file_unless_the_flag_says() {
+        let file =
+            std::env::temp_dir().join(format!("adapter-timeout-{}.toml", std::process::id()));
+        std::fs::write(&file, "[robots]\nneighbour_timeout_s = 2.5\n").unwrap();
+        let path = file.to_str().unwrap();
+        let from_file = settings(&["--robot-id", "1", "--config", path]).unwrap();
+        let from_flag = settings(&[
+            "--robot-id",
+            "1",
+            "--config",
+            path,
+            "--neighbour-timeout-s",
+            "0.5",
+        ])
+        .unwrap();
+        let default = settings(&["--robot-id", "1"]).unwrap();
+        std::fs::remove_file(&file).unwrap();
+        assert_eq!(from_file.setup.neighbour_timeout_s, 2.5);
+        assert_eq!(from_flag.setup.neighbour_timeout_s, 0.5);
+        assert_eq!(
+            default.setup.neighbour_timeout_s,
+            ExperimentConfig::default().robots.neighbour_timeout_s
+        );
     }
 
     #[test]
