@@ -10,10 +10,9 @@ mod launch_run;
 mod ros_env;
 
 use std::path::Path;
-use std::process::{Command, Stdio};
 
 use launch_run::{column, report, rows, swarm};
-use ros_env::{require_private_netns, script, venv};
+use ros_env::{require_private_netns, spawn_python};
 use serde_json::Value;
 
 fn robots_of(events: &Value) -> Vec<u64> {
@@ -204,16 +203,12 @@ fn forged_messages_are_rejected_counted_and_change_nothing() {
         "5",
         "--quiet",
     ];
-    let venv = venv();
-    let mut forger = Command::new(venv.join("bin/ros-env"))
-        .arg(venv.join("bin/python"))
-        .arg(script("forger.py"))
-        .args(["--robots", "4", "--seconds", "60"])
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start forger.py");
+    let mut forger = spawn_python(
+        "forger.py",
+        &["--robots", "4", "--seconds", "60"],
+        true,
+        domain,
+    );
     std::thread::sleep(std::time::Duration::from_secs(2));
     let mut a = vec![
         "launch",

@@ -12,10 +12,10 @@ mod launch_run;
 mod ros_env;
 
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 use launch_run::{report, rows};
-use ros_env::{require_private_netns, script, venv};
+use ros_env::{collect, require_private_netns, spawn_python};
 use serde_json::Value;
 
 #[test]
@@ -39,16 +39,12 @@ fn an_unauthenticated_rclpy_publisher_is_not_heard_by_a_secured_launch() {
         "make-keystore: {}",
         String::from_utf8_lossy(&made.stderr)
     );
-    let venv = venv();
-    let forger = Command::new(venv.join("bin/ros-env"))
-        .arg(venv.join("bin/python"))
-        .arg(script("forger.py"))
-        .args(["--robots", "4", "--seconds", "60"])
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start forger.py");
+    let forger = spawn_python(
+        "forger.py",
+        &["--robots", "4", "--seconds", "60"],
+        true,
+        domain,
+    );
     std::thread::sleep(std::time::Duration::from_secs(2));
     let out = tmp.path().join("secured");
     let launched = Command::new(env!("CARGO_BIN_EXE_swarm"))
@@ -80,14 +76,7 @@ fn an_unauthenticated_rclpy_publisher_is_not_heard_by_a_secured_launch() {
     unsafe {
         libc::kill(forger.id() as i32, libc::SIGTERM);
     }
-    let forged = forger.wait_with_output().unwrap();
-    let forged: Value = serde_json::from_str(
-        String::from_utf8_lossy(&forged.stdout)
-            .lines()
-            .last()
-            .unwrap_or_default(),
-    )
-    .unwrap_or_else(|e| panic!("forger.py printed no JSON ({e}): {forged:?}"));
+    let forged = collect(forger, std::time::Duration::from_secs(20), "forger.py").json();
     assert!(forged["nan_fitness"].as_u64().unwrap_or(0) > 0, "{forged}");
     // Discovery is encrypted: the stranger never even saw a reader of ours.
     assert_eq!(forged["max_matched"], 0, "{forged}");

@@ -115,6 +115,11 @@ pub fn collect(mut child: Child, timeout: Duration, what: &str) -> Output {
 /// `ros_env`, through `bin/ros-env` so that the colcon-built `epuck_interfaces` imports
 /// too.
 pub fn python(name: &str, args: &[&str], ros_env: bool, domain: u16, timeout: Duration) -> Output {
+    collect(spawn_python(name, args, ros_env, domain), timeout, name)
+}
+
+/// [`python`] started in the background, its stdout and stderr piped ([`collect`] them).
+pub fn spawn_python(name: &str, args: &[&str], ros_env: bool, domain: u16) -> Child {
     let venv = venv();
     let mut cmd = if ros_env {
         let wrapper = venv.join("bin/ros-env");
@@ -132,11 +137,9 @@ pub fn python(name: &str, args: &[&str], ros_env: bool, domain: u16, timeout: Du
     cmd.arg(script(name))
         .args(args)
         .env("ROS_DOMAIN_ID", domain.to_string());
-    let child = cmd
-        .stdin(Stdio::null())
+    cmd.stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .unwrap_or_else(|e| panic!("cannot start {name}: {e}"));
-    collect(child, timeout, name)
+        .unwrap_or_else(|e| panic!("cannot start {name}: {e}"))
 }

@@ -18,7 +18,8 @@ use crate::reproduction::grid::{GridSpec, Job};
 use crate::reproduction::runs::RunRecord;
 use crate::study::baselines::ScenarioBaselines;
 
-fn csv_bytes<T: Serialize>(rows: impl IntoIterator<Item = T>) -> Result<Vec<u8>> {
+/// `rows` as CSV with a header (one writer for every table the tools write whole).
+pub(crate) fn csv_bytes<T: Serialize>(rows: impl IntoIterator<Item = T>) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
     for row in rows {
         w.serialize(row)?;

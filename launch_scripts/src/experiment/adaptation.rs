@@ -10,7 +10,7 @@
 
 mod own_clocks;
 
-pub use own_clocks::{LOST, SLOWED, chosen_robots};
+pub use own_clocks::{LOSS_INTO_ITERATION, LOST, SLOWED, chosen_robots};
 
 use epuck_interfaces::robot::VelocityCommand;
 use epuck_search::{ChemotaxisController, PARAM_COUNT, SearchParams};

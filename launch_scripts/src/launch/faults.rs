@@ -163,7 +163,7 @@ impl FaultPlan {
 
     /// The middle of iteration `k`'s first evaluation, sim seconds.
     fn middle_of_first_evaluation(&self, k: u64) -> f64 {
-        (k as f64 + 0.25) * self.iteration_s
+        (k as f64 + crate::experiment::adaptation::LOSS_INTO_ITERATION) * self.iteration_s
     }
 
     /// What is due at sim time `sim_time_s` (at most one action per call, in order).

@@ -44,6 +44,11 @@ pub const LOST: u64 = 0;
 /// [`chosen_robots`] purpose: the slowed robots.
 pub const SLOWED: u64 = 1;
 
+/// How far into its iteration a robot is lost (in process, `robots.lost_at_iteration`) or
+/// killed (`swarm launch --fail-robots COUNT@iteration:K`): the middle of the first
+/// evaluation.
+pub const LOSS_INTO_ITERATION: f64 = 0.25;
+
 /// `count` of `swarm` robots chosen from the run's seed for `purpose` ([`LOST`],
 /// [`SLOWED`]), sorted. The one rule for the in-process driver and the launcher's fault
 /// injection, so both lose the same robots.
@@ -120,9 +125,11 @@ impl OwnClocks {
             }
         }
         let lost_robots = chosen_robots(config.seed, LOST, n, config.robots.lost);
-        let s = config.steps_per_evaluation();
-        let lost_at_step = (config.robots.lost > 0)
-            .then(|| 2 * s * config.robots.lost_at_iteration as u64 + s / 2);
+        let per_iteration = config.steps_per_iteration();
+        let lost_at_step = (config.robots.lost > 0).then(|| {
+            per_iteration * config.robots.lost_at_iteration as u64
+                + (LOSS_INTO_ITERATION * per_iteration as f64) as u64
+        });
         let placeholder = config
             .param_ranges
             .scale(&[0.5; epuck_search::PARAM_COUNT])?;
