@@ -9,6 +9,7 @@
 //!   `epuck_interfaces`, built with colcon by `tools/ros-venv`) and the standard ones the
 //!   nodes use (`geometry_msgs/Twist`, `nav_msgs/Odometry`, `sensor_msgs/Range`, ...), with
 //!   conversions to and from [`robot`]'s types.
+//! - `bag` (feature `bag`): rosbag2 bags in MCAP storage, written and read.
 //! - `dds` (feature `ros`): QoS, endpoint creation and warnings shared by the node shells.
 //! - [`naming`]: robot namespaces and `ROS_DOMAIN_ID`, the same for every node.
 //! - `ros_args` (feature `ros`): the `--ros-args` a ROS 2 launcher appends, and parameter
@@ -16,6 +17,8 @@
 //! - [`seeds`]: how every random stream of a run is derived from its master seed, so the
 //!   in-process run and the ROS 2 nodes (each deriving its own streams) draw the same numbers.
 
+#[cfg(feature = "bag")]
+pub mod bag;
 pub mod config;
 #[cfg(feature = "ros")]
 pub mod dds;

@@ -315,6 +315,8 @@ struct Case {
     constants: Vec<(&'static str, i64)>,
     fields: Vec<(String, String)>,
     sample_wire: Vec<u8>,
+    /// The sample as `epuck_interfaces::bag::cdr` writes it (bags made without DDS).
+    bag_wire: Vec<u8>,
     sample_mask: Vec<bool>,
     default_wire: Vec<u8>,
     default_mask: Vec<bool>,
@@ -339,6 +341,7 @@ where
         .collect();
     let value = serde_json::to_value(&sample).expect("JSON");
     let sample_wire = to_wire(&sample);
+    let bag_wire = epuck_interfaces::bag::cdr::serialize(&sample).expect("bag CDR");
     let default_wire = to_wire(&T::default());
     let sample_mask = data_mask(&sample);
     let default_mask = data_mask(&T::default());
@@ -363,6 +366,7 @@ where
         constants: constants.to_vec(),
         fields,
         sample_wire,
+        bag_wire,
         sample_mask,
         default_wire,
         default_mask,
@@ -870,4 +874,161 @@ fn malformed_payloads_are_errors() {
     bad[4 + 8 + 4] = 0xff;
     assert!(from_wire::<Header>(&bad).is_err());
     assert!(from_wire::<Odometry>(&[0x00, 0x01, 0x00, 0x00, 0xde, 0xad]).is_err());
+}
+
+/// `a` and `b` are the same JSON values, floats within 1e-6 relative (a `float32` field
+/// comes back from Python as the nearest `float64` of its `f32`); `Err` names the path.
+fn json_close(a: &Value, b: &Value, path: &str) -> Result<(), String> {
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            let (mut kx, mut ky): (Vec<_>, Vec<_>) = (x.keys().collect(), y.keys().collect());
+            kx.sort();
+            ky.sort();
+            if kx != ky {
+                return Err(format!("{path}: fields {kx:?} vs {ky:?}"));
+            }
+            x.iter()
+                .try_for_each(|(k, v)| json_close(v, &y[k], &format!("{path}.{k}")))
+        }
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => x
+            .iter()
+            .zip(y)
+            .enumerate()
+            .try_for_each(|(i, (u, v))| json_close(u, v, &format!("{path}[{i}]"))),
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (
+                x.as_f64().unwrap_or(f64::NAN),
+                y.as_f64().unwrap_or(f64::NAN),
+            );
+            if x == y || (x - y).abs() <= 1e-6 * x.abs().max(y.abs()) {
+                Ok(())
+            } else {
+                Err(format!("{path}: {x} vs {y}"))
+            }
+        }
+        _ if a == b => Ok(()),
+        _ => Err(format!("{path}: {a} vs {b}")),
+    }
+}
+
+/// A bag holding one sample of every message type is read by two readers that know
+/// nothing of our packages (`tests/python/bag_check.py`, plain venv Python without our
+/// colcon install): `rosbags` builds every type from the `ros2msg` schemas stored in the bag
+/// (checking the stored RIHS01 hashes) and decodes each sample to exactly its values;
+/// `mcap` reads the file with CRC checks. The bag's CDR is also rustdds's, byte for byte.
+#[test]
+fn every_message_type_in_a_bag_decodes_from_the_bags_own_schemas() {
+    use epuck_interfaces::bag::{BagOptions, BagWriter, QosProfile, TopicInfo};
+    let cases = cases();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let bag = dir.path().join("every_type");
+    let mut w = BagWriter::create(&bag, BagOptions::default()).expect("bag");
+    for (k, c) in cases.iter().enumerate() {
+        let topic = w
+            .add_topic(TopicInfo {
+                name: format!("/sample/{}/{}", c.package, c.name),
+                ros_type: format!("{}/msg/{}", c.package, c.name),
+                offered_qos: vec![QosProfile::new(true, false, 10)],
+            })
+            .expect("topic");
+        let t = k as u64 * 1_000_000;
+        w.write(topic, t, t, &c.sample_wire).expect("write");
+    }
+    w.finish().expect("finish");
+
+    let python = ros_venv().join("bin/python");
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("python/bag_check.py");
+    let out = Command::new(&python)
+        .arg(&script)
+        .arg(&bag)
+        .arg("--dump-first")
+        .output()
+        .unwrap_or_else(|e| panic!("start {}: {e}", python.display()));
+    let report: Value = serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!(
+            "bag_check.py gave no JSON ({e}):\n{}\n{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        )
+    });
+    assert!(out.status.success(), "readers failed: {}", report["errors"]);
+    assert_eq!(report["mcap"]["profile"], json!(["ros2"]));
+    assert_eq!(report["mcap"]["schema_encodings"], json!(["ros2msg"]));
+    assert_eq!(report["mcap"]["message_encodings"], json!(["cdr"]));
+    let mut failures = Vec::new();
+    for c in &cases {
+        let topic = format!("/sample/{}/{}", c.package, c.name);
+        let t = &report["rosbags"]["topics"][&topic];
+        if t["count"] != 1 || report["mcap"]["topics"][&topic] != 1 {
+            failures.push(format!(
+                "{topic}: counts {t} / {}",
+                report["mcap"]["topics"][&topic]
+            ));
+            continue;
+        }
+        if !t["digest"]
+            .as_str()
+            .is_some_and(|d| d.starts_with("RIHS01_"))
+        {
+            failures.push(format!("{topic}: no type hash stored ({})", t["digest"]));
+        }
+        if let Err(e) = json_close(&report["rosbags"]["first"][&topic], &c.value, &topic) {
+            failures.push(e);
+        }
+        // Our bag serializer (used without DDS) writes rustdds's bytes.
+        if c.bag_wire != c.sample_wire {
+            failures.push(format!("{topic}: bag::cdr and rustdds differ"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// The `.msg` texts embedded for bag schemas (`epuck_interfaces::msg::definition`) are the
+/// installed ROS 2 Jazzy files byte for byte (ours and `tf2_msgs` as `tools/ros-venv`'s
+/// colcon build installed them), and each stored RIHS01 hash is the one rosidl computed
+/// (`<Type>.json`). A changed `.msg` file fails here with the new hash to copy.
+#[test]
+fn embedded_definitions_are_the_installed_ones() {
+    use epuck_interfaces::msg::definition::DEFINITIONS;
+    let venv = ros_venv();
+    let mut failures = Vec::new();
+    for d in DEFINITIONS {
+        let candidates = [
+            venv.join(format!("share/{}/msg", d.package)),
+            venv.join(format!("colcon/install/{0}/share/{0}/msg", d.package)),
+        ];
+        let Some(dir) = candidates
+            .iter()
+            .find(|c| c.join(format!("{}.msg", d.name)).is_file())
+        else {
+            failures.push(format!(
+                "{}/{}: not installed in {}",
+                d.package,
+                d.name,
+                venv.display()
+            ));
+            continue;
+        };
+        let text = std::fs::read_to_string(dir.join(format!("{}.msg", d.name))).expect("msg");
+        if text != d.text {
+            failures.push(format!(
+                "{}/{}: text differs from {}",
+                d.package,
+                d.name,
+                dir.display()
+            ));
+        }
+        let json: Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join(format!("{}.json", d.name))).expect("json"),
+        )
+        .expect("rosidl JSON");
+        let hash = &json["type_hashes"][0]["hash_string"];
+        if hash.as_str() != Some(d.type_hash) {
+            failures.push(format!(
+                "{}/{}: type hash is {hash}, embedded {}",
+                d.package, d.name, d.type_hash
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

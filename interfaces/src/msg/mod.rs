@@ -41,6 +41,7 @@
 //! them as ROS field names and types (used by the tests; usable for run-time checks).
 
 pub mod builtin_interfaces;
+pub mod definition;
 pub mod epuck;
 pub mod geometry_msgs;
 pub mod layout;
