@@ -13,16 +13,7 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, PI};
 use thiserror::Error;
 
-/// What the controller is doing between two observations.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum Phase {
-    /// Driving ahead and counting distance until the step is `STEP_SIZE` long.
-    Forward,
-    /// Turning in place to a newly chosen bearing (after a step with no intensity gain).
-    Turning,
-    /// Turning in place away from an obstacle seen by the front/side sensors.
-    Avoiding,
-}
+pub use epuck_interfaces::robot::{Activity, Phase};
 
 /// The outcome of the last step end (for tests and telemetry).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -32,6 +23,8 @@ pub enum Decision {
     KeepBearing,
     /// A robot within `RL_RANGE` perceived more than we do: head straight for it.
     TowardNeighbour {
+        /// The robot followed (its id as the relative-localisation board reports it).
+        robot_id: u32,
         /// The neighbour's bearing relative to our heading at the step end (CCW positive).
         relative_bearing_rad: f64,
         range_m: f64,
@@ -275,6 +268,19 @@ impl ChemotaxisController {
         self.memory.map_or(0.0, |m| m.travelled_m)
     }
 
+    /// What the robot is doing, for recordings and animations: its [`Phase`], and the
+    /// neighbour whose brighter reading chose its bearing at the last step end (until the
+    /// next one).
+    pub fn activity(&self) -> Activity {
+        Activity {
+            phase: self.phase,
+            following: match self.last_decision {
+                Some(Decision::TowardNeighbour { robot_id, .. }) => Some(robot_id),
+                _ => None,
+            },
+        }
+    }
+
     /// Outcome of the most recent step end, if any since reset.
     pub fn last_decision(&self) -> Option<Decision> {
         self.last_decision
@@ -421,6 +427,7 @@ impl ChemotaxisController {
             self.stats.toward_neighbour += 1;
             self.bearing_rad = wrap_angle(heading + n.bearing_rad);
             Decision::TowardNeighbour {
+                robot_id: n.robot_id,
                 relative_bearing_rad: n.bearing_rad,
                 range_m: n.range_m,
                 intensity: n.intensity,

@@ -604,6 +604,7 @@ impl World {
 
     fn reading(&self, i: usize, j: usize, dx: f64, dy: f64, d2: f64) -> NeighbourReading {
         NeighbourReading {
+            robot_id: j as u32,
             range_m: d2.sqrt(),
             bearing_rad: wrap_angle(dy.atan2(dx) - self.heading[i]),
             intensity: self.shared_intensity(j),

@@ -138,11 +138,37 @@ pub struct Pose2 {
     pub heading_rad: f64,
 }
 
+/// What a controller is doing between two observations (§3's step, turn and reactive
+/// avoidance).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Phase {
+    /// Driving ahead and counting distance until the step is `STEP_SIZE` long.
+    #[default]
+    Forward,
+    /// Turning in place to a newly chosen bearing (after a step with no intensity gain).
+    Turning,
+    /// Turning in place away from an obstacle seen by the front/side sensors.
+    Avoiding,
+}
+
+/// What a controller is doing, as telemetry for recordings and animations: nothing a
+/// controller reads or commands.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Activity {
+    pub phase: Phase,
+    /// The robot whose brighter shared intensity chose the current bearing (§3's
+    /// collaboration), if it did.
+    pub following: Option<u32>,
+}
+
 /// One robot seen by the relative-localisation (range-and-bearing) board, with the emission
 /// intensity it last shared (§3: robots "continually share their current position and most
 /// recent perceived emission intensity").
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct NeighbourReading {
+    /// The robot seen: its index, as in the namespace `epuck_<robot_id>` (a controller may
+    /// say whom it follows; it decides by range, bearing and intensity only).
+    pub robot_id: u32,
     pub range_m: f64,
     /// Direction of the other robot relative to this robot's heading, counter-clockwise
     /// positive, in (−π, π].
@@ -288,11 +314,13 @@ mod tests {
     fn slice_sensor_filters_by_range() {
         let readings = [
             NeighbourReading {
+                robot_id: 0,
                 range_m: 0.5,
                 bearing_rad: 0.0,
                 intensity: 1.0,
             },
             NeighbourReading {
+                robot_id: 1,
                 range_m: 2.0,
                 bearing_rad: 0.0,
                 intensity: 2.0,

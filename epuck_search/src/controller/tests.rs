@@ -91,9 +91,11 @@ impl World {
     fn readings(&self) -> Vec<NeighbourReading> {
         self.neighbours
             .iter()
-            .map(|&(x, y, intensity)| {
+            .enumerate()
+            .map(|(id, &(x, y, intensity))| {
                 let (dx, dy) = (x - self.pose.x_m, y - self.pose.y_m);
                 NeighbourReading {
+                    robot_id: id as u32,
                     range_m: dx.hypot(dy),
                     bearing_rad: wrap_angle(dy.atan2(dx) - self.pose.heading_rad),
                     intensity,
@@ -193,6 +195,7 @@ fn decide(
 
 fn reading(range: f64, bearing: f64, intensity: f64) -> NeighbourReading {
     NeighbourReading {
+        robot_id: 1,
         range_m: range,
         bearing_rad: bearing,
         intensity,
@@ -628,6 +631,7 @@ fn invalid_params_never_panic() {
     );
     let mut rng = CountingRng::new(14);
     let near = SliceSensor(&[NeighbourReading {
+        robot_id: 1,
         range_m: 0.1,
         bearing_rad: 0.0,
         intensity: 99.0,

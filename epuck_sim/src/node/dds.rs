@@ -28,9 +28,11 @@ use ros2_client::{
 };
 use tokio::sync::watch;
 
+use super::core::convert::StatusFields;
 use super::core::convert::{self, IrInverse, RobotFrames};
 use super::core::links::{Links, OUT_TOPICS, OutTopic};
 use super::core::lockstep::{CommandBoard, Received};
+use super::core::outbox::{self, StepInputs, StepMessage, StepTopic};
 use super::core::session::{Session, StepEvents};
 use super::core::{RealTimeFactor, RobotEvent, Summary, is_answer};
 use super::settings::{Mode, NODE_NAME, Settings};
@@ -49,8 +51,6 @@ pub fn reader_qos(best_effort: bool) -> QosProfile {
     shared::input_reader(best_effort, 10)
 }
 
-/// Wall period of `/swarm/markers`.
-const MARKER_PERIOD: Duration = Duration::from_millis(100);
 /// How often the discovery snapshot ([`Links`]) is taken while stepping.
 const LINKS_PERIOD: Duration = Duration::from_millis(100);
 /// Most samples read from one `cmd_vel` reader per step outside the wait (a flood cannot
@@ -196,7 +196,7 @@ pub async fn run(
         paper::EVALUATIONS_PER_ITERATION,
         settings.between_evaluations,
     )
-    .map_err(|e| DdsError::Node(e.to_string()))?;
+    .map_err(|e| DdsError::Node(format!("{e:?}")))?;
     let inverse = IrInverse::new(&session.world().config().proximity);
     if inverse.is_none() {
         eprintln!(
@@ -307,11 +307,10 @@ pub async fn run(
 type CommandStream<'a> =
     Pin<Box<dyn Stream<Item = (usize, ReadResult<(Twist, MessageInfo)>)> + 'a>>;
 
-/// Wall-clock pacing of the loop: the real-time factor, when markers and progress lines are
-/// due, and the real-time mode's next tick.
+/// Wall-clock pacing of the loop: the real-time factor, when progress lines are due, and
+/// the real-time mode's next tick.
 struct Pace {
     rtf: RealTimeFactor,
-    last_markers: Option<Instant>,
     last_progress: Instant,
     next_tick: Instant,
     period: Duration,
@@ -322,7 +321,6 @@ impl Pace {
         let now = Instant::now();
         Self {
             rtf: RealTimeFactor::new(control_step_s, now),
-            last_markers: None,
             last_progress: now,
             next_tick: now + period,
             period,
@@ -664,8 +662,9 @@ impl Run<'_> {
         }
     }
 
-    /// Write `/clock`, `/tf`, every read per-robot topic and `/swarm/status` for the
-    /// current step (`frames[i]`: robot `i`'s frames), and `/swarm/markers` when due.
+    /// Write `/clock`, `/tf`, every read per-robot topic, `/swarm/status` and, when due,
+    /// `/swarm/markers` for the current step ([`outbox::step_messages`]; `frames[i]`: robot
+    /// `i`'s frames).
     fn publish_step(
         &mut self,
         session: &Session,
@@ -674,65 +673,56 @@ impl Run<'_> {
         pace: &mut Pace,
     ) {
         let (e, run) = (self.e, self);
-        let rtf = pace.rtf.value();
-        let world = session.world();
-        if let Err(err) = e.clock.publish(convert::clock(world)) {
-            run.failed_write("/clock", &err);
-        }
-        if run.links.tf_wanted()
-            && let Err(err) = e.tf.publish(convert::tf(world, frames))
-        {
-            run.failed_write("/tf", &err);
-        }
-        for (i, r) in e.robots.iter().enumerate() {
-            if run.links.wanted(i, OutTopic::Odom)
-                && let Err(err) = r.odom.publish(convert::odometry(world, i, &r.frames))
-            {
-                run.failed_write("odom", &err);
-            }
-            if run.links.wanted(i, OutTopic::Intensity)
-                && let Err(err) = r
-                    .intensity
-                    .publish(convert::illuminance(world, i, &r.frames))
-            {
-                run.failed_write("intensity", &err);
-            }
-            if (0..PROXIMITY_SENSORS).any(|k| run.links.wanted(i, OutTopic::Ps(k))) {
-                let ranges = convert::proximity_ranges(world, i, inverse, &r.frames);
-                for (k, (p, m)) in r.ps.iter().zip(ranges).enumerate() {
-                    if run.links.wanted(i, OutTopic::Ps(k))
-                        && let Err(err) = p.publish(m)
-                    {
-                        run.failed_write("ps", &err);
-                    }
+        let inputs = StepInputs {
+            frames,
+            inverse,
+            status: StatusFields::of(session, pace.rtf.value()),
+            markers_period_steps: run.settings.options.markers_every_steps,
+        };
+        let (links, write) = (&run.links, &mut run.write);
+        let wanted = |t: StepTopic| match t {
+            StepTopic::Tf => links.tf_wanted(),
+            StepTopic::Robot(i, t) => links.wanted(i, t),
+            StepTopic::Clock | StepTopic::Status | StepTopic::Markers => true,
+        };
+        outbox::step_messages(session.world(), &inputs, wanted, |topic, message| {
+            let result = match (topic, message) {
+                (_, StepMessage::Clock(m)) => {
+                    e.clock.publish(m).map_err(|e| ("/clock", format!("{e:?}")))
                 }
-            }
-            if run.links.wanted(i, OutTopic::RelativeLocalisation)
-                && let Err(err) = r
+                (_, StepMessage::Tf(m)) => e.tf.publish(m).map_err(|e| ("/tf", format!("{e:?}"))),
+                (_, StepMessage::Status(m)) => e
+                    .status
+                    .publish(m)
+                    .map_err(|e| ("/swarm/status", format!("{e:?}"))),
+                (_, StepMessage::Markers(m)) => e
+                    .markers
+                    .publish(m)
+                    .map_err(|e| ("/swarm/markers", format!("{e:?}"))),
+                (StepTopic::Robot(i, _), StepMessage::Odom(m)) => e.robots[i]
+                    .odom
+                    .publish(m)
+                    .map_err(|e| ("odom", format!("{e:?}"))),
+                (StepTopic::Robot(i, _), StepMessage::Intensity(m)) => e.robots[i]
+                    .intensity
+                    .publish(m)
+                    .map_err(|e| ("intensity", format!("{e:?}"))),
+                (StepTopic::Robot(i, OutTopic::Ps(k)), StepMessage::Range(m)) => e.robots[i].ps[k]
+                    .publish(m)
+                    .map_err(|e| ("ps", format!("{e:?}"))),
+                (StepTopic::Robot(i, _), StepMessage::RelativeLocalisation(m)) => e.robots[i]
                     .relative_localisation
-                    .publish(convert::relative_localisation(world, i, &r.frames))
-            {
-                run.failed_write("relative_localisation", &err);
-            }
-            if run.links.wanted(i, OutTopic::Observation)
-                && let Err(err) = r
+                    .publish(m)
+                    .map_err(|e| ("relative_localisation", format!("{e:?}"))),
+                (StepTopic::Robot(i, _), StepMessage::Observation(m)) => e.robots[i]
                     .observation
-                    .publish(convert::observation(world, i, &r.frames))
-            {
-                run.failed_write("observation", &err);
+                    .publish(m)
+                    .map_err(|e| ("observation", format!("{e:?}"))),
+                (t, _) => Err(("a topic", format!("no writer for {t:?}"))),
+            };
+            if let Err((what, err)) = result {
+                write.warn("epuck_sim", || format!("publishing {what}: {err}"));
             }
-        }
-        if let Err(err) = e.status.publish(convert::swarm_status(session, rtf)) {
-            run.failed_write("/swarm/status", &err);
-        }
-        if pace
-            .last_markers
-            .is_none_or(|t| t.elapsed() >= MARKER_PERIOD)
-        {
-            if let Err(err) = e.markers.publish(convert::markers(world)) {
-                run.failed_write("/swarm/markers", &err);
-            }
-            pace.last_markers = Some(Instant::now());
-        }
+        });
     }
 }

@@ -12,6 +12,7 @@ use epuck_interfaces::ros_args::RosArgs;
 use serde::Serialize;
 
 use super::core::links::{OutTopic, reader_requirement};
+use super::core::outbox;
 use crate::{BetweenEvaluations, Scenario, WorldConfig};
 
 /// The simulator's node name (in the root namespace: `/epuck_sim`).
@@ -85,6 +86,8 @@ pub struct Options {
     pub progress_every: Option<Duration>,
     /// Write per-robot topics that have no reader.
     pub publish_unread: bool,
+    /// `/swarm/markers` every this many steps (0: never).
+    pub markers_every_steps: u64,
     /// Read `cmd_vel` best effort.
     pub best_effort_commands: bool,
     /// Print the summary as one JSON line on stdout at exit too.
@@ -107,6 +110,7 @@ impl Default for Options {
             run_for: RunFor::Experiment,
             progress_every: Some(Duration::from_secs(5)),
             publish_unread: false,
+            markers_every_steps: outbox::MARKER_PERIOD_STEPS,
             best_effort_commands: false,
             summary_json: false,
         }
@@ -181,6 +185,10 @@ pub struct Args {
     /// (by default a topic is written only while it has one: 50 robots have 600 topics).
     #[arg(long)]
     pub publish_unread: bool,
+    /// Write `/swarm/markers` (RViz) every this many control steps of sim time (0: never);
+    /// counted in steps, so a recording does not depend on how fast the run went.
+    #[arg(long, default_value_t = Options::default().markers_every_steps)]
+    pub markers_every_steps: u64,
     /// Read `cmd_vel` best effort (matches best-effort publishers too, sends no
     /// acknowledgements); default reliable, as rclpy and the e-puck driver publish.
     #[arg(long)]
@@ -224,6 +232,7 @@ impl Args {
             },
             progress_every: (!progress.is_zero()).then_some(progress),
             publish_unread: self.publish_unread,
+            markers_every_steps: self.markers_every_steps,
             best_effort_commands: self.best_effort_commands,
             summary_json: self.summary_json,
         })

@@ -51,7 +51,7 @@ pub struct NeighbourReading {
 }
 
 impl NeighbourReading {
-    /// The message for `reading` of robot `robot_id`.
+    /// The message for `reading` of robot `robot_id` (which replaces the reading's own id).
     pub fn new(robot_id: u32, reading: robot::NeighbourReading) -> Self {
         Self {
             robot_id,
@@ -63,9 +63,10 @@ impl NeighbourReading {
 }
 
 impl From<&NeighbourReading> for robot::NeighbourReading {
-    /// The controller's view of the reading (it does not need the id).
+    /// The controller's view of the reading.
     fn from(m: &NeighbourReading) -> Self {
         Self {
+            robot_id: m.robot_id,
             range_m: m.range_m,
             bearing_rad: m.bearing_rad,
             intensity: m.intensity,
@@ -206,6 +207,7 @@ mod tests {
     #[test]
     fn neighbour_readings_convert_both_ways() {
         let r = robot::NeighbourReading {
+            robot_id: 7,
             range_m: 0.8,
             bearing_rad: -1.0,
             intensity: 42.0,
@@ -220,6 +222,7 @@ mod tests {
                 NeighbourReading::new(
                     9,
                     robot::NeighbourReading {
+                        robot_id: 9,
                         range_m: 2.5,
                         intensity: 99.0,
                         ..r

@@ -22,10 +22,12 @@ use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 
 use super::stats::mean_and_sem;
+use super::watch::{EvaluationKind as WatchedKind, EvaluationSpan, Watcher};
 use crate::seeds::{Stream, derive};
 use epuck_interfaces::config::{
     BetweenEvaluations, ConfigError, EvaluationOrder, ExperimentConfig, SharedIntensity, Synchrony,
 };
+use epuck_interfaces::robot::Activity;
 
 /// Where the wall time of evaluations went (see [`Adaptation::evaluate_profiled`]).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -122,6 +124,8 @@ pub enum AdaptationError {
     ParamCount { expected: usize, got: usize },
     #[error("no robot finished an evaluation of each kind in iteration {iteration}")]
     EmptyIteration { iteration: usize },
+    #[error("watching the run: {0}")]
+    Watch(String),
 }
 
 /// How the particles move.
@@ -150,6 +154,12 @@ pub struct Adaptation {
     phase: usize,
     /// The scenario phase changed since the last evaluation began.
     phase_changed: bool,
+    /// An observer of the run (a recording, an animation), if any ([`super::watch`]).
+    watcher: Option<Box<dyn Watcher>>,
+    /// What each controller is doing, filled only in watched evaluations.
+    activity: Vec<Activity>,
+    /// The evaluation in progress is watched.
+    watching: bool,
 }
 
 impl Adaptation {
@@ -247,6 +257,9 @@ impl Adaptation {
             iteration: 0,
             phase,
             phase_changed: false,
+            watcher: None,
+            activity: vec![Activity::default(); n],
+            watching: false,
             config,
         };
         adaptation.start_own_clocks()?;
@@ -255,6 +268,16 @@ impl Adaptation {
 
     pub fn config(&self) -> &ExperimentConfig {
         &self.config
+    }
+
+    /// Watch the run from now on ([`super::watch`]); replaces an earlier watcher.
+    pub fn set_watcher(&mut self, watcher: Box<dyn Watcher>) {
+        self.watcher = Some(watcher);
+    }
+
+    /// The watcher, taken back (to finish what it writes).
+    pub fn take_watcher(&mut self) -> Option<Box<dyn Watcher>> {
+        self.watcher.take()
     }
 
     pub fn world(&self) -> &World {
@@ -353,7 +376,23 @@ impl Adaptation {
     /// targets are re-placed. Individual fitness samples the intensity each robot observes
     /// at each control step (1875 samples for 120 s at 64 ms).
     pub fn evaluate(&mut self, params: &[SearchParams]) -> Result<Evaluation, AdaptationError> {
-        self.evaluate_inner::<false>(params, &mut EvaluationProfile::default())
+        self.evaluate_as(params, WatchedKind::Fixed, 0)
+    }
+
+    /// [`evaluate`](Self::evaluate) as the evaluation of `kind`, the iteration's
+    /// `index_in_iteration`-th in the arena (what a watcher is told).
+    fn evaluate_as(
+        &mut self,
+        params: &[SearchParams],
+        kind: WatchedKind,
+        index_in_iteration: u32,
+    ) -> Result<Evaluation, AdaptationError> {
+        self.evaluate_inner::<false>(
+            params,
+            &mut EvaluationProfile::default(),
+            kind,
+            index_in_iteration,
+        )
     }
 
     /// [`evaluate`](Self::evaluate), also timing the controllers (observation, fitness
@@ -364,13 +403,15 @@ impl Adaptation {
         params: &[SearchParams],
         profile: &mut EvaluationProfile,
     ) -> Result<Evaluation, AdaptationError> {
-        self.evaluate_inner::<true>(params, profile)
+        self.evaluate_inner::<true>(params, profile, WatchedKind::Fixed, 0)
     }
 
     fn evaluate_inner<const PROFILE: bool>(
         &mut self,
         params: &[SearchParams],
         profile: &mut EvaluationProfile,
+        kind: WatchedKind,
+        index_in_iteration: u32,
     ) -> Result<Evaluation, AdaptationError> {
         let n = self.controllers.len();
         if params.len() != n {
@@ -399,14 +440,29 @@ impl Adaptation {
             }
         }
         let found_before = self.world.targets_found();
-        for _ in 0..self.config.steps_per_evaluation() {
-            let t0 = PROFILE.then(Instant::now);
-            self.step_controllers::<true>();
-            let t1 = PROFILE.then(Instant::now);
-            self.world.step(&self.commands)?;
-            if let (Some(t0), Some(t1)) = (t0, t1) {
-                profile.controllers += t1 - t0;
-                profile.world += t1.elapsed();
+        let span = EvaluationSpan {
+            iteration: self.iteration,
+            index_in_iteration,
+            kind,
+            first_step: self.world.steps(),
+            steps: self.config.steps_per_evaluation(),
+        };
+        if self.begin_watching(&span)? {
+            for _ in 0..span.steps {
+                self.step_controllers::<true>();
+                self.watch_step()?;
+                self.world.step(&self.commands)?;
+            }
+        } else {
+            for _ in 0..span.steps {
+                let t0 = PROFILE.then(Instant::now);
+                self.step_controllers::<true>();
+                let t1 = PROFILE.then(Instant::now);
+                self.world.step(&self.commands)?;
+                if let (Some(t0), Some(t1)) = (t0, t1) {
+                    profile.controllers += t1 - t0;
+                    profile.world += t1.elapsed();
+                }
             }
         }
         let individual = self
@@ -416,11 +472,13 @@ impl Adaptation {
             .filter(|&(robot, _)| !self.lost[robot])
             .map(|(robot, m)| m.fitness().ok_or(AdaptationError::NoSamples { robot }))
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(Evaluation {
+        let evaluation = Evaluation {
             individual,
             targets_found: self.world.targets_found() - found_before,
             rejected_samples: self.meters.iter().map(FitnessMeter::rejected).sum(),
-        })
+        };
+        self.end_watching(Some(&evaluation))?;
+        Ok(evaluation)
     }
 
     /// The §4.2 best-found selection, run after the last iteration in the same arena (the
@@ -436,8 +494,8 @@ impl Adaptation {
         let pbest_params = self.scale(&self.evaluation_personal_bests())?;
         let taking_part = self.taking_part();
         let mut sums = vec![0.0; n];
-        for _ in 0..reevaluations {
-            let e = self.evaluate(&pbest_params)?;
+        for k in 0..reevaluations {
+            let e = self.evaluate_as(&pbest_params, WatchedKind::BestFound(k), 0)?;
             for (&i, f) in taking_part.iter().zip(&e.individual) {
                 sums[i] += f;
             }
@@ -454,8 +512,8 @@ impl Adaptation {
         let chosen = vec![pbest_params[particle]; n];
         let mut group_fitness = Vec::with_capacity(group_evaluations);
         let mut individual = 0.0;
-        for _ in 0..group_evaluations {
-            let e = self.evaluate(&chosen)?;
+        for k in 0..group_evaluations {
+            let e = self.evaluate_as(&chosen, WatchedKind::BestFound(reevaluations + k), 0)?;
             group_fitness.push(e.targets_found);
             individual += e.individual_mean_sem().0;
         }
@@ -489,12 +547,19 @@ impl Adaptation {
         let new_position_params = self.scale(&self.evaluation_positions())?;
         let (personal_best, new_position) = match self.config.pso.evaluation_order {
             EvaluationOrder::PersonalBestFirst => {
-                let pb = self.evaluate(&pbest_params)?;
-                (pb, self.evaluate(&new_position_params)?)
+                let pb = self.evaluate_as(&pbest_params, WatchedKind::PersonalBest, 0)?;
+                (
+                    pb,
+                    self.evaluate_as(&new_position_params, WatchedKind::NewPosition, 1)?,
+                )
             }
             EvaluationOrder::PositionFirst => {
-                let position = self.evaluate(&new_position_params)?;
-                (self.evaluate(&pbest_params)?, position)
+                let position =
+                    self.evaluate_as(&new_position_params, WatchedKind::NewPosition, 0)?;
+                (
+                    self.evaluate_as(&pbest_params, WatchedKind::PersonalBest, 1)?,
+                    position,
+                )
             }
         };
         let Pso::Shared(swarm) = &mut self.pso else {
@@ -555,6 +620,43 @@ impl Adaptation {
                     self.world.set_shared_intensity(i, shared);
                 }
             }
+        }
+    }
+
+    /// Ask the watcher about `span`; `true` (and the watcher told) if it watches it.
+    fn begin_watching(&mut self, span: &EvaluationSpan) -> Result<bool, AdaptationError> {
+        let Some(w) = self.watcher.as_mut() else {
+            return Ok(false);
+        };
+        self.watching = w.wants(span);
+        if self.watching {
+            w.begin(span, &self.world)
+                .map_err(|e| AdaptationError::Watch(e.to_string()))?;
+        }
+        Ok(self.watching)
+    }
+
+    /// Hand the watcher this control step (world as observed, commands, activities).
+    fn watch_step(&mut self) -> Result<(), AdaptationError> {
+        let Some(w) = self.watcher.as_mut().filter(|_| self.watching) else {
+            return Ok(());
+        };
+        for (a, c) in self.activity.iter_mut().zip(&self.controllers) {
+            *a = c.activity();
+        }
+        w.step(&self.world, &self.commands, &self.activity)
+            .map_err(|e| AdaptationError::Watch(e.to_string()))
+    }
+
+    fn end_watching(&mut self, result: Option<&Evaluation>) -> Result<(), AdaptationError> {
+        if !std::mem::take(&mut self.watching) {
+            return Ok(());
+        }
+        match self.watcher.as_mut() {
+            Some(w) => w
+                .end(&self.world, result)
+                .map_err(|e| AdaptationError::Watch(e.to_string())),
+            None => Ok(()),
         }
     }
 

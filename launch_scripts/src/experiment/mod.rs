@@ -2,7 +2,8 @@
 //! the swarm in one process, the reference the ROS 2 run is checked against), fixed
 //! parameters evaluated without adaptation ([`fixed`]), what a run writes to disk
 //! ([`record`]), what it shows meanwhile ([`progress`]), and the
-//! descriptive statistics of one iteration ([`stats`]). The configuration is
+//! descriptive statistics of one iteration ([`stats`]), and observers of a run that
+//! record or draw it ([`watch`]). The configuration is
 //! [`ExperimentConfig`] (`epuck_interfaces::config`).
 
 pub mod adaptation;
@@ -10,6 +11,7 @@ pub mod fixed;
 pub mod progress;
 pub mod record;
 pub mod stats;
+pub mod watch;
 
 pub use adaptation::{
     Adaptation, AdaptationError, BestFound, Evaluation, EvaluationProfile, IterationOutcome,

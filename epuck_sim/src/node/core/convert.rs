@@ -292,18 +292,40 @@ pub fn relative_localisation(
     }
 }
 
-/// `/swarm/status` for the session's current step.
-pub fn swarm_status(session: &Session, real_time_factor: f64) -> SwarmStatus {
-    let world = session.world();
+/// Where the experiment stands at a step, besides the world: what `/swarm/status` says.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StatusFields {
+    pub iteration: u64,
+    pub evaluation: u32,
+    pub targets_found_in_evaluation: u64,
+    /// Sim seconds per wall second lately (0 when not measured, e.g. in a bag written in
+    /// process, where no wall clock paces the steps).
+    pub real_time_factor: f64,
+}
+
+impl StatusFields {
+    /// The session's current step.
+    pub fn of(session: &Session, real_time_factor: f64) -> Self {
+        Self {
+            iteration: session.iteration(),
+            evaluation: session.evaluation_in_iteration(),
+            targets_found_in_evaluation: session.targets_found_in_evaluation(),
+            real_time_factor,
+        }
+    }
+}
+
+/// `/swarm/status` for the world's current step.
+pub fn swarm_status(world: &World, fields: &StatusFields) -> SwarmStatus {
     SwarmStatus {
         stamp: sim_time(world),
-        iteration: session.iteration(),
-        evaluation: session.evaluation_in_iteration(),
+        iteration: fields.iteration,
+        evaluation: fields.evaluation,
         targets_found: world.targets_found(),
-        targets_found_in_evaluation: session.targets_found_in_evaluation(),
+        targets_found_in_evaluation: fields.targets_found_in_evaluation,
         sim_time_s: world.time_s(),
-        real_time_factor: if real_time_factor.is_finite() {
-            real_time_factor
+        real_time_factor: if fields.real_time_factor.is_finite() {
+            fields.real_time_factor
         } else {
             0.0
         },
@@ -634,7 +656,7 @@ mod tests {
             },
         );
         s.step(&[VelocityCommand::STOP]).unwrap();
-        let st = swarm_status(&s, f64::NAN);
+        let st = swarm_status(s.world(), &StatusFields::of(&s, f64::NAN));
         assert_eq!(st.iteration, 1);
         assert_eq!(st.evaluation, 0);
         assert!(st.targets_found >= 1 && st.targets_found_in_evaluation >= 1);

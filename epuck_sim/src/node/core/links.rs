@@ -10,7 +10,7 @@ use epuck_interfaces::robot::PROXIMITY_SENSORS;
 use super::lockstep::CommandBoard;
 
 /// The per-robot topics the node writes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum OutTopic {
     Odom,
     Intensity,

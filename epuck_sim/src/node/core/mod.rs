@@ -1,11 +1,13 @@
 //! The simulator node without DDS: world state → messages ([`convert`]), the command side of
 //! the stepping protocol ([`lockstep`]), the world with its experiment clock ([`session`]),
-//! who reads what ([`links`]), and what a run reports ([`Summary`]). Unit-tested without a
+//! who reads what ([`links`]), every message of a step ([`outbox`]), and what a run
+//! reports ([`Summary`]). Unit-tested without a
 //! participant; [`super::dds`] only moves messages between these and the topics.
 
 pub mod convert;
 pub mod links;
 pub mod lockstep;
+pub mod outbox;
 pub mod session;
 
 use std::time::{Duration, Instant};

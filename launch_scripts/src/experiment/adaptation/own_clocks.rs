@@ -26,7 +26,7 @@
 
 use std::collections::{BTreeMap, VecDeque};
 
-use epuck_interfaces::config::{BetweenEvaluations, ExperimentConfig};
+use epuck_interfaces::config::{BetweenEvaluations, EvaluationOrder, ExperimentConfig};
 use epuck_interfaces::robot::{VelocityCommand, control_steps};
 use epuck_search::SearchParams;
 use pso_adapter::{
@@ -37,6 +37,7 @@ use rand::seq::index::sample;
 use rand_pcg::Pcg64Mcg;
 
 use super::{Adaptation, AdaptationError, Evaluation, IterationOutcome, Pso};
+use crate::experiment::watch::{EvaluationKind as WatchedKind, EvaluationSpan};
 use crate::seeds::{Stream, derive};
 
 /// [`chosen_robots`] purpose: the robots lost (the same as `swarm launch --fail-robots`).
@@ -304,12 +305,32 @@ impl Adaptation {
         debug_assert_eq!(self.config.between_evaluations, BetweenEvaluations::Keep);
         let per_evaluation = self.config.steps_per_evaluation();
         let mut found = [self.world.targets_found(); 3];
+        let order = self.config.pso.evaluation_order;
         for half in 0..2 {
+            // Nominal evaluations: robots on their own clocks end theirs one by one.
+            let kind = match (order, half) {
+                (EvaluationOrder::PersonalBestFirst, 0) | (EvaluationOrder::PositionFirst, 1) => {
+                    WatchedKind::PersonalBest
+                }
+                _ => WatchedKind::NewPosition,
+            };
+            let span = EvaluationSpan {
+                iteration: self.iteration,
+                index_in_iteration: half as u32,
+                kind,
+                first_step: self.world.steps(),
+                steps: per_evaluation,
+            };
+            let watching = self.begin_watching(&span)?;
             for _ in 0..per_evaluation {
                 self.begin_step()?;
                 self.step_controllers::<false>();
+                if watching {
+                    self.watch_step()?;
+                }
                 self.world.step(&self.commands)?;
             }
+            self.end_watching(None)?;
             found[half + 1] = self.world.targets_found();
         }
         let phase = self.phase;
@@ -324,7 +345,6 @@ impl Adaptation {
         }
         // The boundary sample ends this iteration's last evaluations.
         self.begin_step()?;
-        let order = self.config.pso.evaluation_order;
         let first_evaluation = 2 * self.iteration as u64;
         let own = self.own();
         let reports = std::mem::take(&mut own.reports);
