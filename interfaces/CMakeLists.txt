@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/NeighbourReading.msg"
   "msg/Observation.msg"
   "msg/RelativeLocalisation.msg"
+  "msg/SearchActivity.msg"
   "msg/SearchParameters.msg"
   "msg/SwarmStatus.msg"
   "msg/UnresponsiveRobots.msg"

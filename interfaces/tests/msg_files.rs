@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 
 use epuck_interfaces::msg::builtin_interfaces::Time;
 use epuck_interfaces::msg::epuck::{
-    NeighbourReading, Observation, ParticleState, RelativeLocalisation, SearchParameters,
-    SwarmStatus, UnresponsiveRobots,
+    NeighbourReading, Observation, ParticleState, RelativeLocalisation, SearchActivity,
+    SearchParameters, SwarmStatus, UnresponsiveRobots,
 };
 use epuck_interfaces::msg::layout::{self, Field};
 use epuck_interfaces::msg::std_msgs::Header;
@@ -202,6 +202,7 @@ fn samples() -> Vec<(&'static str, Vec<Field>)> {
             neighbours: vec![reading],
         }),
         entry(SearchParameters::default()),
+        entry(SearchActivity::default()),
         entry(SwarmStatus::default()),
         entry(UnresponsiveRobots {
             robots: vec![3, 7],

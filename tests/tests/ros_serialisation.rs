@@ -29,8 +29,8 @@ use serde_json::{Value, json};
 
 use epuck_interfaces::msg::builtin_interfaces::{Duration, Time};
 use epuck_interfaces::msg::epuck::{
-    NeighbourReading, Observation, ParticleState, RelativeLocalisation, SearchParameters,
-    SwarmStatus, UnresponsiveRobots,
+    NeighbourReading, Observation, ParticleState, RelativeLocalisation, SearchActivity,
+    SearchParameters, SwarmStatus, UnresponsiveRobots,
 };
 use epuck_interfaces::msg::geometry_msgs::{
     Point, Pose, PoseWithCovariance, Quaternion, Transform, TransformStamped, Twist,
@@ -630,6 +630,15 @@ fn cases() -> Vec<Case> {
                 ccw_limit_rad: 0.8,
             },
             &[],
+        ),
+        case(
+            SearchActivity {
+                header: header(77, 5, "epuck_3/base_link"),
+                phase: SearchActivity::AVOIDING,
+                following: true,
+                followed_robot_id: 41,
+            },
+            &[("FORWARD", 0), ("TURNING", 1), ("AVOIDING", 2)],
         ),
         case(
             SwarmStatus {

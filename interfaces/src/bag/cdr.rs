@@ -24,9 +24,53 @@ pub fn serialize_into<T: Serialize>(value: &T, out: &mut Vec<u8>) -> Result<(), 
     Ok(())
 }
 
+/// A message from wire bytes (either byte order, as the encapsulation header says).
+pub fn deserialize<T: serde::de::DeserializeOwned>(wire: &[u8]) -> Result<T, BagError> {
+    let (header, body) = wire
+        .split_at_checked(4)
+        .ok_or_else(|| BagError::Schema("a CDR payload shorter than its 4-byte header".into()))?;
+    let decoded = match [header[0], header[1]] {
+        [0x00, 0x01] => cdr_encoding::from_bytes::<T, byteorder::LittleEndian>(body),
+        [0x00, 0x00] => cdr_encoding::from_bytes::<T, byteorder::BigEndian>(body),
+        other => {
+            return Err(BagError::Schema(format!(
+                "encapsulation {other:02x?} is not plain CDR"
+            )));
+        }
+    };
+    decoded
+        .map(|(value, _)| value)
+        .map_err(|e| BagError::Schema(format!("CDR: {e}")))
+}
+
 /// `value` as wire bytes.
 pub fn serialize<T: Serialize>(value: &T) -> Result<Vec<u8>, BagError> {
     let mut out = Vec::new();
     serialize_into(value, &mut out)?;
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::msg::epuck::SearchActivity;
+    use crate::msg::std_msgs::Header;
+
+    #[test]
+    fn round_trip_and_refusals() {
+        let m = SearchActivity {
+            header: Header::default(),
+            phase: SearchActivity::TURNING,
+            following: true,
+            followed_robot_id: 3,
+        };
+        let wire = serialize(&m).unwrap();
+        assert_eq!(wire[..4], CDR_LE_HEADER);
+        assert_eq!(deserialize::<SearchActivity>(&wire).unwrap(), m);
+        assert!(deserialize::<SearchActivity>(&wire[..3]).is_err());
+        assert!(deserialize::<SearchActivity>(&wire[..wire.len() - 5]).is_err());
+        let mut odd = wire.clone();
+        odd[1] = 0x07;
+        assert!(deserialize::<SearchActivity>(&odd).is_err());
+    }
 }

@@ -111,6 +111,8 @@ definitions! {
         "RIHS01_9fb03c8c3a2b6e1401a9f1953babbb08577f46a82bbc329b10c646b42711a3af";
     "epuck_interfaces" / "RelativeLocalisation" from "../../msg/RelativeLocalisation.msg",
         "RIHS01_bf2747c3d3ce1e4479728e8c1a9de544a03d7d2012cb9594f9b27481a63110c7";
+    "epuck_interfaces" / "SearchActivity" from "../../msg/SearchActivity.msg",
+        "RIHS01_2e67ce2e8771ad30cf9b0bcee47cd7773586d78c8e5e1b0c7cf1e1a8396e6356";
     "epuck_interfaces" / "SearchParameters" from "../../msg/SearchParameters.msg",
         "RIHS01_35faf3f89e1bd1aa3779d4d75d1c2271d3ec7138623cce1e18df4bac5dfbae1a";
     "epuck_interfaces" / "SwarmStatus" from "../../msg/SwarmStatus.msg",

@@ -189,7 +189,56 @@ pub struct UnresponsiveRobots {
     pub robots: Vec<u32>,
 }
 
+/// `epuck_interfaces/SearchActivity`: what one robot's search controller is doing at one
+/// control step (telemetry for watching and recording; no node decides on it).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SearchActivity {
+    /// Time of the observation answered and the robot's body frame.
+    pub header: Header,
+    /// [`Self::FORWARD`], [`Self::TURNING`] or [`Self::AVOIDING`].
+    pub phase: u8,
+    /// The current step's bearing was chosen towards a neighbour that perceived more.
+    pub following: bool,
+    /// That neighbour (0 unless `following`).
+    pub followed_robot_id: u32,
+}
+
+impl SearchActivity {
+    pub const FORWARD: u8 = 0;
+    pub const TURNING: u8 = 1;
+    pub const AVOIDING: u8 = 2;
+
+    /// The message of `activity`, stamped `header`.
+    pub fn new(header: Header, activity: robot::Activity) -> Self {
+        Self {
+            header,
+            phase: match activity.phase {
+                robot::Phase::Forward => Self::FORWARD,
+                robot::Phase::Turning => Self::TURNING,
+                robot::Phase::Avoiding => Self::AVOIDING,
+            },
+            following: activity.following.is_some(),
+            followed_robot_id: activity.following.unwrap_or(0),
+        }
+    }
+
+    /// The activity this message describes; `None` for an unknown phase code.
+    pub fn activity(&self) -> Option<robot::Activity> {
+        let phase = match self.phase {
+            Self::FORWARD => robot::Phase::Forward,
+            Self::TURNING => robot::Phase::Turning,
+            Self::AVOIDING => robot::Phase::Avoiding,
+            _ => return None,
+        };
+        Some(robot::Activity {
+            phase,
+            following: self.following.then_some(self.followed_robot_id),
+        })
+    }
+}
+
 ros_message_type!(
+    SearchActivity => "epuck_interfaces",
     ParticleState => "epuck_interfaces",
     NeighbourReading => "epuck_interfaces",
     Observation => "epuck_interfaces",

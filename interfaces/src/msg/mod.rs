@@ -88,8 +88,8 @@ pub(crate) use ros_message_type;
 pub const TYPE_NAMES: &[(&str, &str)] = {
     use builtin_interfaces::{Duration, Time};
     use epuck::{
-        NeighbourReading, Observation, ParticleState, RelativeLocalisation, SearchParameters,
-        SwarmStatus, UnresponsiveRobots,
+        NeighbourReading, Observation, ParticleState, RelativeLocalisation, SearchActivity,
+        SearchParameters, SwarmStatus, UnresponsiveRobots,
     };
     use geometry_msgs::{
         Point, Pose, PoseWithCovariance, Quaternion, Transform, TransformStamped, Twist,
@@ -134,6 +134,7 @@ pub const TYPE_NAMES: &[(&str, &str)] = {
         Observation,
         RelativeLocalisation,
         SearchParameters,
+        SearchActivity,
         SwarmStatus,
         UnresponsiveRobots,
     ]
