@@ -349,3 +349,80 @@ mod security_tests {
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
+
+/// A recorder in the node's own process (`swarm launch --record`): a node hands it every
+/// message it writes on a recorded topic, as CDR bytes exactly as on the wire
+/// ([`crate::cdr`]), with the sim time of the write. A node writes a topic over DDS only
+/// while it has readers; recording through a tap needs no reader, so recording the 600
+/// per-robot topics of a 50-robot simulator costs the serialisation, not 600 DDS writes per
+/// step.
+#[derive(Clone)]
+pub struct Tap(std::sync::Arc<dyn TapSink>);
+
+/// What a [`Tap`] is connected to.
+pub trait TapSink: Send + Sync {
+    /// The recorder's handle of `topic` (`pkg/msg/Type`, written with `qos`), or `None` if
+    /// it does not record it. Asked once per topic, when the node makes its endpoints.
+    fn topic(&self, name: &str, ros_type: &str, qos: &QosProfile) -> Option<TapTopic>;
+    /// One message written on `topic` at sim time `sim_ns`.
+    fn put(&self, topic: TapTopic, sim_ns: u64, payload: &[u8]);
+}
+
+/// A topic a [`Tap`] records.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct TapTopic(pub u32);
+
+impl Tap {
+    pub fn new(sink: std::sync::Arc<dyn TapSink>) -> Self {
+        Self(sink)
+    }
+
+    /// The handle of the topic `<namespace>/<base>` of type `M`, if recorded.
+    pub fn topic<M: RosMessageType>(
+        &self,
+        namespace: &str,
+        base: &str,
+        qos: &QosProfile,
+    ) -> Option<TapTopic> {
+        let name = if namespace.ends_with('/') {
+            format!("{namespace}{base}")
+        } else {
+            format!("{namespace}/{base}")
+        };
+        let ros_type = format!("{}/msg/{}", M::PACKAGE, M::NAME);
+        self.0.topic(&name, &ros_type, qos)
+    }
+
+    /// Record `message` on `topic` (nothing if `None`) at `sim_ns`.
+    pub fn record<M: Serialize>(&self, topic: Option<TapTopic>, sim_ns: u64, message: &M) {
+        let Some(topic) = topic else {
+            return;
+        };
+        thread_local! {
+            static BUFFER: std::cell::RefCell<Vec<u8>> = const { std::cell::RefCell::new(Vec::new()) };
+        }
+        BUFFER.with_borrow_mut(|buffer| match crate::cdr::serialize_into(message, buffer) {
+            Ok(()) => self.0.put(topic, sim_ns, buffer),
+            // Our own message types always serialise; say so loudly if one does not.
+            Err(e) => eprintln!("[tap] cannot serialise a message for the recording: {e}"),
+        });
+    }
+}
+
+impl std::fmt::Debug for Tap {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Tap")
+    }
+}
+
+impl PartialEq for Tap {
+    /// The same recorder.
+    fn eq(&self, other: &Self) -> bool {
+        std::sync::Arc::ptr_eq(&self.0, &other.0)
+    }
+}
+
+/// Nanoseconds of a message stamp (0 for a negative one).
+pub fn time_ns(t: crate::msg::builtin_interfaces::Time) -> u64 {
+    u64::try_from(t.sec).unwrap_or(0) * 1_000_000_000 + u64::from(t.nanosec)
+}

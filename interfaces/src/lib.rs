@@ -19,6 +19,8 @@
 
 #[cfg(feature = "bag")]
 pub mod bag;
+#[cfg(any(feature = "ros", feature = "bag"))]
+pub mod cdr;
 pub mod config;
 #[cfg(feature = "ros")]
 pub mod dds;

@@ -5,6 +5,7 @@
 //! - [`experiment`]: the in-process experiment (the adaptation loop, the files a run
 //!   writes, its progress);
 //! - [`launch`]: `swarm launch`, the same experiment as a ROS 2 system over DDS;
+//! - [`recording`]: rosbag2 bags of a run (in process or over DDS) and their replay;
 //! - [`reproduction`]: the paper's grid of runs, stored, resumable and shardable;
 //! - [`analysis`]: tables, statistics (ANOVA, t-tests), figures and `REPORT.md` from a
 //!   grid's runs;
@@ -17,6 +18,7 @@ pub mod bench;
 pub mod cli;
 pub mod experiment;
 pub mod launch;
+pub mod recording;
 pub mod reproduction;
 pub mod study;
 pub use epuck_interfaces::seeds;

@@ -160,6 +160,11 @@ impl<R: Rng> SearchCore<R> {
         &self.controller
     }
 
+    /// Stamp (ns) of the observation answered last.
+    pub fn last_answered_ns(&self) -> Option<i64> {
+        self.last_answered_ns
+    }
+
     pub fn current(&self) -> Option<&Assignment> {
         self.current.as_ref()
     }

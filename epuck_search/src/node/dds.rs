@@ -5,8 +5,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, mpsc};
 
 use epuck_interfaces::dds::{self as shared, DdsError, WarnCounter, dds};
-use epuck_interfaces::msg::epuck::{Observation, SearchParameters};
+use epuck_interfaces::msg::builtin_interfaces::Time;
+use epuck_interfaces::msg::epuck::{Observation, SearchActivity, SearchParameters};
 use epuck_interfaces::msg::geometry_msgs::Twist;
+use epuck_interfaces::msg::std_msgs::Header;
 use epuck_interfaces::robot::VelocityCommand;
 use epuck_interfaces::seeds::{Stream, derive};
 use futures::StreamExt;
@@ -61,10 +63,41 @@ fn check_param(name: &str, value: &ParameterValue) -> Result<(), String> {
         .map_err(|e| e.to_string())
 }
 
+/// The base name of the activity topic.
+pub const ACTIVITY_TOPIC: &str = "search_activity";
+
+/// How often the node looks whether `search_activity` has readers.
+const READERS_PERIOD: std::time::Duration = std::time::Duration::from_millis(100);
+
+/// Whether `search_activity` is written: while discovery shows a reader (in another
+/// participant, or matched in ours), looked up every [`READERS_PERIOD`].
+struct ActivityReaders {
+    dds_topic: String,
+    checked: Option<std::time::Instant>,
+    wanted: bool,
+}
+
+impl ActivityReaders {
+    fn wanted(&mut self, context: &Context, node: &Node, p: &Publisher<SearchActivity>) -> bool {
+        if self.checked.is_none_or(|t| t.elapsed() >= READERS_PERIOD) {
+            self.checked = Some(std::time::Instant::now());
+            self.wanted = p.get_subscription_count(node) > 0
+                || context
+                    .domain_participant()
+                    .discovered_readers()
+                    .iter()
+                    .any(|r| r.subscription_topic_data.topic_name() == &self.dds_topic);
+        }
+        self.wanted
+    }
+}
+
 /// The node, its endpoints and the channel its parameter changes arrive on.
 struct Endpoints {
     node: Node,
     cmd_vel: Publisher<Twist>,
+    /// `<ns>/search_activity`, written only while something reads it (or a tap records it).
+    activity: Publisher<SearchActivity>,
     observation: ros2_client::Subscription<Observation>,
     assignments: Option<ros2_client::Subscription<SearchParameters>>,
     changes: mpsc::Receiver<(String, f64)>,
@@ -106,6 +139,7 @@ fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsErr
     let qos = shared::reliable(10);
     Ok(Endpoints {
         cmd_vel: shared::publisher(&mut node, ns, "cmd_vel", &qos)?,
+        activity: shared::publisher(&mut node, ns, ACTIVITY_TOPIC, &qos)?,
         observation: shared::subscription(
             &mut node,
             ns,
@@ -171,11 +205,42 @@ pub async fn run(
     let mut held_since: Option<tokio::time::Instant> = None;
     let mut observations = Box::pin(e.observation.async_stream());
     let mut assignments = e.assignments.as_ref().map(|s| Box::pin(s.async_stream()));
-    let publish = |cmd: VelocityCommand, write: &mut WarnCounter| {
-        if let Err(err) = e.cmd_vel.publish(Twist::from(cmd)) {
-            write.warn(&who, || format!("cmd_vel: {err:?}"));
-        }
+    let tap = settings.tap.as_ref();
+    let qos = shared::reliable(10);
+    let ns = &settings.namespace;
+    let tapped_cmd = tap.and_then(|t| t.topic::<Twist>(ns, "cmd_vel", &qos));
+    let tapped_activity = tap.and_then(|t| t.topic::<SearchActivity>(ns, ACTIVITY_TOPIC, &qos));
+    let frame = format!("{}/base_link", ns.trim_start_matches('/'));
+    let mut activity_readers = ActivityReaders {
+        dds_topic: format!("rt{ns}/{ACTIVITY_TOPIC}"),
+        checked: None,
+        wanted: false,
     };
+    // The command, and what the controller is doing, stamped with the observation answered.
+    let mut publish =
+        |cmd: VelocityCommand, core: &SearchCore<Pcg64Mcg>, write: &mut WarnCounter| {
+            let stamp_ns = core.last_answered_ns().unwrap_or(0);
+            // The activity first: the simulator steps once it has every command, so a reader
+            // beside it receives the activity before the next step begins.
+            let on_dds = activity_readers.wanted(&context, &e.node, &e.activity);
+            if on_dds || tapped_activity.is_some() {
+                let header = Header::new(Time::from_nanos(stamp_ns), frame.clone());
+                let m = SearchActivity::new(header, core.controller().activity());
+                if let Some(tap) = tap {
+                    tap.record(tapped_activity, u64::try_from(stamp_ns).unwrap_or(0), &m);
+                }
+                if on_dds && let Err(err) = e.activity.publish(m) {
+                    write.warn(&who, || format!("{ACTIVITY_TOPIC}: {err:?}"));
+                }
+            }
+            let twist = Twist::from(cmd);
+            if let Some(tap) = tap {
+                tap.record(tapped_cmd, u64::try_from(stamp_ns).unwrap_or(0), &twist);
+            }
+            if let Err(err) = e.cmd_vel.publish(twist) {
+                write.warn(&who, || format!("cmd_vel: {err:?}"));
+            }
+        };
     // The parameters in force as ROS parameters, so `ros2 param get` shows them.
     let reflect = |params: &SearchParams| {
         if !settings.options.parameter_services {
@@ -214,7 +279,7 @@ pub async fn run(
                     Ok((obs, _info)) => match core.on_observation(obs) {
                         Outcome::Command(cmd) => {
                             held_since = None;
-                            publish(cmd, &mut write);
+                            publish(cmd, &core, &mut write);
                         }
                         Outcome::Held => {
                             held_since.get_or_insert_with(tokio::time::Instant::now);
@@ -238,7 +303,7 @@ pub async fn run(
                             Ok(answer) => {
                                 if let Some(cmd) = answer {
                                     held_since = None;
-                                    publish(cmd, &mut write);
+                                    publish(cmd, &core, &mut write);
                                 }
                                 if core.current().copied() != before {
                                     reflect(core.params());
@@ -264,7 +329,7 @@ pub async fn run(
                         "no new search parameters within {:.1} s; answering with the old ones",
                         settings.options.parameter_wait.as_secs_f64()
                     ));
-                    publish(cmd, &mut write);
+                    publish(cmd, &core, &mut write);
                 }
             }
         }

@@ -8,7 +8,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use epuck_interfaces::dds::{self as shared, DdsError, WarnCounter, dds};
+use epuck_interfaces::dds::{self as shared, DdsError, Tap, TapTopic, WarnCounter, dds};
 use epuck_interfaces::msg::builtin_interfaces::Time;
 use epuck_interfaces::msg::epuck::{
     Observation, RelativeLocalisation, SwarmStatus, UnresponsiveRobots,
@@ -83,6 +83,76 @@ impl RobotIo {
     }
 }
 
+/// The handles of the topics a [`Tap`] records (module docs of [`shared::Tap`]).
+#[derive(Default)]
+struct Tapped {
+    tap: Option<Tap>,
+    clock: Option<TapTopic>,
+    tf: Option<TapTopic>,
+    tf_static: Option<TapTopic>,
+    status: Option<TapTopic>,
+    unresponsive: Option<TapTopic>,
+    markers: Option<TapTopic>,
+    /// Per robot, per [`OutTopic::index`].
+    robots: Vec<[Option<TapTopic>; OUT_TOPICS]>,
+}
+
+impl Tapped {
+    fn new(tap: Option<&Tap>, settings: &Settings) -> Self {
+        let Some(tap) = tap else {
+            return Self::default();
+        };
+        let qos = writer_qos();
+        let latched = shared::latched();
+        let (gone_ns, gone_base) = epuck_interfaces::naming::UNRESPONSIVE_TOPIC;
+        let robots = (0..settings.robots())
+            .map(|i| {
+                let ns = settings.namespace(i);
+                let mut ids = [None; OUT_TOPICS];
+                for t in OutTopic::all() {
+                    let base = t.base_name();
+                    ids[t.index()] = match t {
+                        OutTopic::Odom => tap.topic::<Odometry>(&ns, &base, &qos),
+                        OutTopic::Intensity => tap.topic::<Illuminance>(&ns, &base, &qos),
+                        OutTopic::Ps(_) => tap.topic::<Range>(&ns, &base, &qos),
+                        OutTopic::RelativeLocalisation => {
+                            tap.topic::<RelativeLocalisation>(&ns, &base, &qos)
+                        }
+                        OutTopic::Observation => tap.topic::<Observation>(&ns, &base, &qos),
+                    };
+                }
+                ids
+            })
+            .collect();
+        Self {
+            clock: tap.topic::<Clock>("/", "clock", &qos),
+            tf: tap.topic::<TFMessage>("/", "tf", &qos),
+            tf_static: tap.topic::<TFMessage>("/", "tf_static", &latched),
+            status: tap.topic::<SwarmStatus>("/swarm", "status", &qos),
+            unresponsive: tap.topic::<UnresponsiveRobots>(gone_ns, gone_base, &latched),
+            markers: tap.topic::<MarkerArray>("/swarm", "markers", &qos),
+            robots,
+            tap: Some(tap.clone()),
+        }
+    }
+
+    fn of(&self, topic: StepTopic) -> Option<TapTopic> {
+        match topic {
+            StepTopic::Clock => self.clock,
+            StepTopic::Tf => self.tf,
+            StepTopic::Status => self.status,
+            StepTopic::Markers => self.markers,
+            StepTopic::Robot(i, t) => self.robots.get(i).and_then(|r| r[t.index()]),
+        }
+    }
+
+    fn record<M: serde::Serialize>(&self, topic: Option<TapTopic>, sim_ns: u64, message: &M) {
+        if let Some(tap) = &self.tap {
+            tap.record(topic, sim_ns, message);
+        }
+    }
+}
+
 /// The node and every endpoint of the topic table.
 struct Endpoints {
     node: Node,
@@ -95,6 +165,7 @@ struct Endpoints {
     /// Written once; latched (transient local), so it must live as long as the node.
     tf_static: Publisher<TFMessage>,
     robots: Vec<RobotIo>,
+    tapped: Tapped,
 }
 
 fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsError> {
@@ -142,6 +213,7 @@ fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsErr
         tf,
         tf_static,
         robots,
+        tapped: Tapped::new(settings.tap.as_ref(), settings),
     })
 }
 
@@ -206,10 +278,9 @@ pub async fn run(
     }
     let mut e = endpoints(&context, &settings)?;
     let frames: Vec<RobotFrames> = e.robots.iter().map(|r| r.frames.clone()).collect();
-    if let Err(err) = e
-        .tf_static
-        .publish(convert::tf_static(&settings.world.geometry, &frames))
-    {
+    let tf_static = convert::tf_static(&settings.world.geometry, &frames);
+    e.tapped.record(e.tapped.tf_static, 0, &tf_static);
+    if let Err(err) = e.tf_static.publish(tf_static) {
         eprintln!("[epuck_sim] warning: publishing /tf_static: {err:?}");
     }
     // The spinner follows discovery and matching (ros2-client's counts in `Links`).
@@ -657,6 +728,12 @@ impl Run<'_> {
             step: world.steps(),
             robots: self.board.given_up().map(|i| i as u32).collect(),
         };
+        let tapped = &self.e.tapped;
+        tapped.record(
+            tapped.unresponsive,
+            shared::time_ns(convert::sim_time(world)),
+            &msg,
+        );
         if let Err(err) = self.e.unresponsive.publish(msg) {
             self.failed_write("/swarm/unresponsive_robots", &err);
         }
@@ -680,12 +757,21 @@ impl Run<'_> {
             markers_period_steps: run.settings.options.markers_every_steps,
         };
         let (links, write) = (&run.links, &mut run.write);
-        let wanted = |t: StepTopic| match t {
+        let on_dds = |t: StepTopic| match t {
             StepTopic::Tf => links.tf_wanted(),
             StepTopic::Robot(i, t) => links.wanted(i, t),
             StepTopic::Clock | StepTopic::Status | StepTopic::Markers => true,
         };
+        let tapped = &e.tapped;
+        let sim_ns = shared::time_ns(convert::sim_time(session.world()));
+        let wanted = |t: StepTopic| on_dds(t) || tapped.of(t).is_some();
         outbox::step_messages(session.world(), &inputs, wanted, |topic, message| {
+            if let Some(id) = tapped.of(topic) {
+                record_step_message(tapped, id, sim_ns, &message);
+            }
+            if !on_dds(topic) {
+                return;
+            }
             let result = match (topic, message) {
                 (_, StepMessage::Clock(m)) => {
                     e.clock.publish(m).map_err(|e| ("/clock", format!("{e:?}")))
@@ -724,5 +810,21 @@ impl Run<'_> {
                 write.warn("epuck_sim", || format!("publishing {what}: {err}"));
             }
         });
+    }
+}
+
+/// A step's message, recorded through the tap.
+fn record_step_message(tapped: &Tapped, id: TapTopic, sim_ns: u64, message: &StepMessage) {
+    let id = Some(id);
+    match message {
+        StepMessage::Clock(m) => tapped.record(id, sim_ns, m),
+        StepMessage::Tf(m) => tapped.record(id, sim_ns, m),
+        StepMessage::Odom(m) => tapped.record(id, sim_ns, m),
+        StepMessage::Intensity(m) => tapped.record(id, sim_ns, m),
+        StepMessage::Range(m) => tapped.record(id, sim_ns, m),
+        StepMessage::RelativeLocalisation(m) => tapped.record(id, sim_ns, m),
+        StepMessage::Observation(m) => tapped.record(id, sim_ns, m),
+        StepMessage::Status(m) => tapped.record(id, sim_ns, m),
+        StepMessage::Markers(m) => tapped.record(id, sim_ns, m),
     }
 }

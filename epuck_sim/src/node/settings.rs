@@ -256,6 +256,10 @@ pub struct Settings {
     /// Real-time mode: wall time per step, `control_step_s / rate`.
     pub realtime_period: Duration,
     pub domain_id: u16,
+    /// A recorder in this process (`swarm launch --record`), handed every message of the
+    /// topics it records; not a setting of the node, so not serialised.
+    #[serde(skip)]
+    pub tap: Option<epuck_interfaces::dds::Tap>,
 }
 
 impl Settings {
@@ -331,6 +335,7 @@ impl Settings {
             options,
             realtime_period,
             domain_id,
+            tap: None,
         })
     }
 

@@ -12,7 +12,7 @@
 //!
 //! No DDS here: the recorder and replay nodes are in `launch_scripts`.
 
-pub mod cdr;
+pub use crate::cdr;
 pub mod metadata;
 mod reader;
 mod writer;
@@ -53,6 +53,8 @@ pub enum BagError {
     Mcap(String),
     #[error("schema: {0}")]
     Schema(String),
+    #[error(transparent)]
+    Cdr(#[from] crate::cdr::CdrError),
 }
 
 pub(crate) fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> BagError + '_ {

@@ -53,6 +53,22 @@ pub struct LaunchArgs {
     /// which robots, when, and what the simulator saw.
     #[arg(long, value_name = "COUNT@iteration:K[,restart@iteration:M]")]
     fail_robots: Option<crate::launch::faults::FailRobots>,
+    /// Record the run as a rosbag2 bag (MCAP storage) in DIR: every topic the launch
+    /// publishes (or --record-topics), CDR bytes as written, in simulated time. Nodes in
+    /// this process hand their messages to the recorder; a robot process's are read over
+    /// DDS. `--split-s`, `--max-file-mib` and `--compression` say how the bag is cut.
+    #[arg(long, value_name = "DIR")]
+    record: Option<PathBuf>,
+    /// With --record: only the topics matching these patterns (`*`, `?`), comma-separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "PATTERNS",
+        requires = "record"
+    )]
+    record_topics: Vec<String>,
+    #[command(flatten)]
+    bag: super::record::BagArgs,
 }
 
 #[derive(Debug, Args)]
@@ -109,6 +125,16 @@ pub fn launch(args: &LaunchArgs) -> Result<()> {
             pinned: !args.no_pinning,
         },
         fail_robots: args.fail_robots,
+        record: match &args.record {
+            Some(dir) => Some(
+                args.bag.options(
+                    dir.clone(),
+                    crate::recording::topics::TopicFilter::parse(&args.record_topics)
+                        .map_err(anyhow::Error::msg)?,
+                )?,
+            ),
+            None => None,
+        },
         stepping: Stepping {
             lockstep_timeout: Duration::from_millis(args.lockstep_timeout_ms),
             start_timeout: seconds("--start-timeout-s", args.start_timeout_s)?,

@@ -10,12 +10,12 @@ pub mod adapt;
 pub mod evaluate;
 pub mod landscape;
 pub mod launch;
+pub mod record;
 pub mod reproduce;
 pub mod sensitivity;
 
 use crate::bench;
 use crate::experiment::ExperimentConfig;
-use adapt::AdaptArgs;
 use launch::{LaunchArgs, RobotArgs};
 
 /// Adaptive multi-robot search with distributed PSO (Pugh & Martinoli): simulator,
@@ -31,7 +31,7 @@ pub struct Cli {
 enum Command {
     /// Run one complete adaptation (default: the paper's §4.1 set-up) and write
     /// iterations.csv, summary.json and config.toml into the output directory.
-    Adapt(AdaptArgs),
+    Adapt(adapt::AdaptCommand),
     /// Evaluate fixed search parameters (one set for all robots, or one per robot) M
     /// times without adaptation: mean and standard error of individual and group fitness.
     Evaluate(evaluate::EvaluateArgs),
@@ -57,6 +57,9 @@ enum Command {
     /// a PSO adapter node per robot (lockstep), writing the same iterations.csv as `adapt`
     /// plus launch.json (real-time factor, connection time, node counters).
     Launch(LaunchArgs),
+    /// Record the DDS graph as a rosbag2 bag (MCAP storage): every topic discovery shows,
+    /// or those named; CDR bytes as they came off the wire, in simulated time (/clock).
+    Record(record::RecordArgs),
     /// One robot's search and adapter nodes in a process of their own (started by
     /// `launch --processes per-robot`; runs until SIGINT or SIGTERM).
     #[command(hide = true)]
@@ -80,5 +83,6 @@ pub fn main() -> Result<()> {
         Command::Aggregate(args) => reproduce::aggregate_cmd(&args),
         Command::Launch(args) => launch::launch(&args),
         Command::Robot(args) => launch::robot(&args),
+        Command::Record(args) => record::record(&args),
     }
 }

@@ -63,4 +63,8 @@ pub trait Watcher {
     /// The watched evaluation is over: `world` after its last step, and what it measured
     /// (`None` with robots on their own clocks, whose evaluations end robot by robot).
     fn end(&mut self, world: &World, result: Option<&Evaluation>) -> Result<(), WatchError>;
+
+    /// The run is over, or stopped early: write out what is still held, and say in a line
+    /// what was written. Called once, by whoever set the watcher.
+    fn finish(&mut self) -> Result<String, WatchError>;
 }

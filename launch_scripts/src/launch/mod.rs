@@ -26,6 +26,8 @@ use serde::Serialize;
 use tokio::sync::watch;
 
 use crate::experiment::{ExperimentConfig, IterationRow, RunRecorder, Summary, println_above};
+use crate::recording::dds::{DdsReaders, RecordSummary, Recorder, RecorderOptions, StopWhen};
+use crate::recording::in_process::CUSTOM_CONFIG;
 use faults::{FailRobots, FaultAction, FaultEvent, FaultPlan};
 use monitor::Monitor;
 use plan::Stepping;
@@ -51,6 +53,9 @@ pub struct LaunchOptions {
     pub robot: RobotOptions,
     /// `--fail-robots`: kill (and restart) robots during the run ([`faults`]).
     pub fail_robots: Option<FailRobots>,
+    /// `--record DIR`: a bag of the run ([`crate::recording::dds`]; the nodes in this
+    /// process hand over what they write, the robots' processes are read over DDS).
+    pub record: Option<RecorderOptions>,
 }
 
 /// How every robot's nodes run, in this process or in one of their own.
@@ -118,6 +123,8 @@ pub struct LaunchReport {
     pub iterations_missing_robots: u64,
     /// What `--fail-robots` did.
     pub fault_injection: Option<FaultReport>,
+    /// What `--record` recorded.
+    pub recording: Option<RecordSummary>,
 }
 
 /// `--fail-robots` in `launch.json`.
@@ -138,7 +145,17 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
     // Everything that can refuse the run comes before the output directory is made, so a
     // refused start leaves nothing behind (no directory that then needs --force).
     let one_process = options.processes == Processes::One;
-    let sim_settings = plan::sim_settings(config, domain_id, options.stepping, one_process)?;
+    let mut sim_settings = plan::sim_settings(config, domain_id, options.stepping, one_process)?;
+    if let Some(r) = &options.record
+        && r.dir.exists()
+        && std::fs::read_dir(&r.dir).is_ok_and(|mut d| d.next().is_some())
+        && !options.force
+    {
+        bail!(
+            "{} exists and is not empty: choose another --record directory, or --force",
+            r.dir.display()
+        );
+    }
     let mut fault_plan = match options.fail_robots {
         Some(spec) => Some(
             FaultPlan::new(
@@ -155,6 +172,22 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
     let context = epuck_interfaces::dds::new_context(domain_id)?;
     let mut recorder = RunRecorder::create(&options.out, config, options.force)?;
     let n = config.world.robots;
+    let bag = match &options.record {
+        None => None,
+        Some(r) => {
+            if r.dir.exists() {
+                std::fs::remove_dir_all(&r.dir)
+                    .with_context(|| format!("removing {}", r.dir.display()))?;
+            }
+            let mut r = r.clone();
+            r.bag
+                .custom_data
+                .insert(CUSTOM_CONFIG.into(), toml::to_string(config)?);
+            let bag = Recorder::start(r)?;
+            sim_settings.tap = Some(bag.tap());
+            Some(bag)
+        }
+    };
 
     let interrupted = Arc::new(AtomicBool::new(false));
     {
@@ -198,6 +231,7 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
         config,
         domain_id,
         options,
+        tap: bag.as_ref().map(Recorder::tap),
         context: context.clone(),
         stop: stop_rx.clone(),
         search_tasks: Vec::new(),
@@ -210,6 +244,38 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
         std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
     }
     local.block_on(&runtime, async { (0..n).try_for_each(|i| robots.start(i)) })?;
+    // The robots' processes write their topics over DDS: read them into the bag here.
+    let bag_readers = match (&bag, options.processes) {
+        (Some(bag), Processes::PerRobot) => {
+            let mut readers = DdsReaders::new(&context, 100).map_err(anyhow::Error::msg)?;
+            let handle = bag.handle();
+            for t in crate::recording::topics::robot_topics(
+                &format!("/{}", epuck_interfaces::naming::DEFAULT_PREFIX),
+                n,
+            ) {
+                let (reliable, latched) = (t.qos.is_reliable(), t.qos.is_transient_local());
+                match readers.subscribe(&t.name, &t.ros_type, reliable, latched, &handle) {
+                    Err(e) if e != "not selected" => bail!("recording {}: {e}", t.name),
+                    _ => {}
+                }
+            }
+            let context = context.clone();
+            let stop = stop_rx.clone();
+            Some(local.spawn_local(async move {
+                crate::recording::dds::read_until(
+                    &context,
+                    &mut readers,
+                    &handle,
+                    false,
+                    StopWhen::default(),
+                    stop,
+                )
+                .await;
+                readers
+            }))
+        }
+        _ => None,
+    };
 
     let bar = crate::experiment::iterations_bar(config.iterations, options.quiet);
     bar.set_message("waiting for every robot to connect");
@@ -298,6 +364,25 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
             None
         }
     };
+    let recording = match bag {
+        None => None,
+        Some(bag) => {
+            let readers = match bag_readers {
+                Some(task) => local.block_on(&runtime, task).ok(),
+                None => None,
+            };
+            let s = bag.finish(readers.as_ref())?;
+            if !options.quiet {
+                eprintln!(
+                    "swarm launch: recorded {} messages on {} topics in {}",
+                    s.messages,
+                    s.topics.values().filter(|&&c| c > 0).count(),
+                    s.dir.display()
+                );
+            }
+            Some(s)
+        }
+    };
     let monitor = monitor_result?;
     let (robots_lost, robots_rejoined) = sim_summary.as_ref().map_or_else(Default::default, |s| {
         (s.robots_lost.clone(), s.robots_returned.clone())
@@ -324,6 +409,7 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
             robots: p.robots().to_vec(),
             events: p.events,
         }),
+        recording,
     };
     crate::experiment::record::write_atomic(
         &options.out.join("launch.json"),
@@ -347,6 +433,8 @@ struct RobotNodes<'a> {
     config: &'a ExperimentConfig,
     domain_id: u16,
     options: &'a LaunchOptions,
+    /// The recording's tap (`--record`), handed to nodes started in this process.
+    tap: Option<shared::Tap>,
     context: Context,
     stop: watch::Receiver<bool>,
     /// One process: every search and adapter task ever started (killed ones end cancelled).
@@ -364,20 +452,22 @@ impl RobotNodes<'_> {
         let o = self.options;
         match o.processes {
             Processes::One => {
-                let s = plan::search_settings(
+                let mut s = plan::search_settings(
                     self.config,
                     i,
                     self.domain_id,
                     o.robot.parameter_services,
                     true,
                 )?;
-                let a = plan::adapter_settings(
+                let mut a = plan::adapter_settings(
                     self.config,
                     i,
                     self.domain_id,
                     true,
                     o.robot.neighbour_timeout_s,
                 )?;
+                s.tap.clone_from(&self.tap);
+                a.tap.clone_from(&self.tap);
                 let search = tokio::task::spawn_local(epuck_search::node::dds::run(
                     self.context.clone(),
                     s,

@@ -148,15 +148,31 @@ pub async fn run(
 
     let expected_samples = settings.setup.steps_per_evaluation() as u64;
     let pso_order = settings.setup.pso.evaluation_order;
-    let carry_out = |outs: Vec<Output>, summary: &mut Summary, write: &mut WarnCounter| {
+    // A recorder in this process records what the node writes, at the sim time of the
+    // sample it was decided on.
+    let tap = settings.tap.as_ref();
+    let tapped_assign =
+        tap.and_then(|t| t.topic::<SearchParameters>(ns, "search_parameters", &shared::latched()));
+    let tapped_state = tap.and_then(|t| t.topic::<ParticleState>(topic_ns, topic_base, &qos));
+    let mut now_ns = 0u64;
+    let carry_out = |outs: Vec<Output>,
+                     now_ns: u64,
+                     summary: &mut Summary,
+                     write: &mut WarnCounter| {
         for o in outs {
             match o {
                 Output::Assign(a) => {
+                    if let Some(tap) = tap {
+                        tap.record(tapped_assign, now_ns, &a);
+                    }
                     if let Err(e) = assign.publish(a) {
                         write.warn(&who, || format!("search_parameters: {e:?}"));
                     }
                 }
                 Output::Broadcast(b) => {
+                    if let Some(tap) = tap {
+                        tap.record(tapped_state, now_ns, &b);
+                    }
                     if let Err(e) = states_out.publish(b) {
                         write.warn(&who, || format!("particle state: {e:?}"));
                     }
@@ -201,8 +217,9 @@ pub async fn run(
                 match item {
                     Ok((stamp, value)) => {
                         summary.samples += 1;
+                        now_ns = shared::time_ns(stamp);
                         match core.on_sample(stamp, value) {
-                            Ok(outs) => carry_out(outs, &mut summary, &mut write),
+                            Ok(outs) => carry_out(outs, now_ns, &mut summary, &mut write),
                             Err(e) => {
                                 failure = Some(DdsError::Dds(format!("adapter: {e}")));
                                 break;
@@ -218,7 +235,7 @@ pub async fn run(
                     Ok(m) => match core.on_neighbour(&m) {
                         Ok(outs) => {
                             summary.neighbour_states_used += 1;
-                            carry_out(outs, &mut summary, &mut write);
+                            carry_out(outs, now_ns, &mut summary, &mut write);
                         }
                         Err(Rejected::NotANeighbour(_)) => {}
                         Err(e) => {
@@ -239,7 +256,7 @@ pub async fn run(
                     Ok((m, _)) => {
                         summary.unresponsive_updates += 1;
                         let outs = core.on_unresponsive(&m.robots);
-                        carry_out(outs, &mut summary, &mut write);
+                        carry_out(outs, now_ns, &mut summary, &mut write);
                     }
                     Err(e) => malformed.warn(&who, || format!("unresponsive robots dropped: {e}")),
                 }

@@ -117,6 +117,9 @@ pub struct Settings {
     pub seed: u64,
     pub options: Options,
     pub domain_id: u16,
+    /// A recorder in this process (`swarm launch --record`); not a setting, not serialised.
+    #[serde(skip)]
+    pub tap: Option<epuck_interfaces::dds::Tap>,
 }
 
 impl Settings {
@@ -136,6 +139,7 @@ impl Settings {
             seed: experiment.seed,
             options,
             domain_id,
+            tap: None,
         })
     }
 

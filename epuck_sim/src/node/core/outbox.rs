@@ -27,8 +27,10 @@ pub enum StepTopic {
     Markers,
 }
 
-/// One message of a step.
+/// One message of a step. Made and consumed at once, so the variants are not boxed (a box
+/// would cost an allocation per message, 600 per step for 50 robots).
 #[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant)]
 pub enum StepMessage {
     Clock(Clock),
     Tf(TFMessage),

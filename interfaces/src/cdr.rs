@@ -2,49 +2,53 @@
 //! `CDRSerializerAdapter` with little-endian byte order): the encapsulation header
 //! `00 01 00 00` (CDR, little-endian, no options), then the CDR body from the same
 //! `cdr-encoding` serializer. So a bag written without DDS holds exactly the bytes a DDS
-//! recorder receives (a test compares the two: `launch_scripts/tests/record.rs`).
+//! recorder receives (`tests/tests/ros_serialisation.rs` compares the two serializers for
+//! every message type).
 
 use serde::Serialize;
 
-use super::BagError;
+/// A message that could not be turned into CDR, or CDR that is not a message.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("CDR: {0}")]
+pub struct CdrError(String);
 
 /// The encapsulation header of a little-endian CDR payload.
 pub const CDR_LE_HEADER: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
 
 /// `value` as wire bytes, appended to `out` (cleared first), so a caller can reuse one
 /// buffer for every message.
-pub fn serialize_into<T: Serialize>(value: &T, out: &mut Vec<u8>) -> Result<(), BagError> {
+pub fn serialize_into<T: Serialize>(value: &T, out: &mut Vec<u8>) -> Result<(), CdrError> {
     out.clear();
     out.extend_from_slice(&CDR_LE_HEADER);
     // CDR aligns every primitive to its size from the start of the body, so the body is
     // serialized on its own and appended.
     let body = cdr_encoding::to_vec::<T, byteorder::LittleEndian>(value)
-        .map_err(|e| BagError::Schema(format!("CDR serialisation: {e}")))?;
+        .map_err(|e| CdrError(format!("serialisation: {e}")))?;
     out.extend_from_slice(&body);
     Ok(())
 }
 
 /// A message from wire bytes (either byte order, as the encapsulation header says).
-pub fn deserialize<T: serde::de::DeserializeOwned>(wire: &[u8]) -> Result<T, BagError> {
+pub fn deserialize<T: serde::de::DeserializeOwned>(wire: &[u8]) -> Result<T, CdrError> {
     let (header, body) = wire
         .split_at_checked(4)
-        .ok_or_else(|| BagError::Schema("a CDR payload shorter than its 4-byte header".into()))?;
+        .ok_or_else(|| CdrError("a payload shorter than its 4-byte header".into()))?;
     let decoded = match [header[0], header[1]] {
         [0x00, 0x01] => cdr_encoding::from_bytes::<T, byteorder::LittleEndian>(body),
         [0x00, 0x00] => cdr_encoding::from_bytes::<T, byteorder::BigEndian>(body),
         other => {
-            return Err(BagError::Schema(format!(
+            return Err(CdrError(format!(
                 "encapsulation {other:02x?} is not plain CDR"
             )));
         }
     };
     decoded
         .map(|(value, _)| value)
-        .map_err(|e| BagError::Schema(format!("CDR: {e}")))
+        .map_err(|e| CdrError(e.to_string()))
 }
 
 /// `value` as wire bytes.
-pub fn serialize<T: Serialize>(value: &T) -> Result<Vec<u8>, BagError> {
+pub fn serialize<T: Serialize>(value: &T) -> Result<Vec<u8>, CdrError> {
     let mut out = Vec::new();
     serialize_into(value, &mut out)?;
     Ok(out)

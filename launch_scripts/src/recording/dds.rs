@@ -1,0 +1,744 @@
+//! `swarm record` and `swarm launch --record`: a recorder of the DDS graph.
+//!
+//! The bag is written by [`Recorder`], on a thread of its own fed through a bounded queue
+//! (a full queue makes the sender wait: the run slows down rather than lose a message).
+//! Messages reach it two ways:
+//!
+//! - **over DDS** ([`DdsReaders`]): one raw reader per topic (rustdds, with an adapter that
+//!   keeps the sample's CDR bytes and re-attaches its encapsulation header), topics found
+//!   by discovery (`swarm record`) or named up front (a launch's robot processes). QoS as
+//!   rosbag2 chooses it: reliable if every writer is, transient local if every writer is.
+//!   Samples a reader's history dropped show as gaps in their writer's sequence numbers
+//!   and are counted (`lost`);
+//! - **through a [`Tap`]** from nodes in the recorder's own process (`swarm launch
+//!   --record`): the simulator, and in a one-process launch every node, hand over what they
+//!   write (same bytes), so the 600 per-robot topics of 50 robots cost a serialisation
+//!   each, not a DDS write each (BENCHMARKS.md, "Recording").
+//!
+//! Times are simulated time. A message's log time is the sim time of the latest `/clock`
+//! received before it (by the reception timestamps of the two samples), its publish time
+//! the sim time of the latest `/clock` published before it (by source timestamps); a
+//! tapped message carries its writer's sim time as both. Before the first `/clock` both are
+//! 0.
+
+use std::collections::{BTreeMap, HashMap, HashSet, VecDeque};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+use std::sync::{Arc, Mutex};
+use std::task::{Wake, Waker};
+use std::time::{Duration, Instant};
+
+use epuck_interfaces::bag::{self, BagOptions, BagSummary, BagWriter, QosProfile, TopicInfo};
+use epuck_interfaces::dds::{Tap, TapSink, TapTopic};
+use epuck_interfaces::msg::definition;
+use epuck_interfaces::msg::rosgraph_msgs::Clock;
+use ros2_client::dds::rustdds::{
+    self, GUID, QosPolicyBuilder, RepresentationIdentifier, Subscriber, Timestamp, TopicKind,
+    no_key, policy,
+};
+use serde::Serialize;
+
+use super::topics::{TopicFilter, bag_qos};
+
+/// How a recorder runs.
+#[derive(Debug, Clone)]
+pub struct RecorderOptions {
+    /// The bag directory (must not exist, or be empty).
+    pub dir: PathBuf,
+    pub filter: TopicFilter,
+    pub bag: BagOptions,
+    /// Messages the queue to the writer thread holds before senders wait.
+    pub queue_messages: usize,
+}
+
+impl RecorderOptions {
+    /// Defaults: a new file every 10 s of wall time or 256 MiB (what a recorder killed
+    /// without warning loses: the file open at the time), LZ4 chunks, a queue of 65 536
+    /// messages (≈ 100 steps of a fully recorded 50-robot launch).
+    pub fn new(dir: PathBuf, filter: TopicFilter) -> Self {
+        Self {
+            dir,
+            filter,
+            bag: BagOptions {
+                max_file_duration: Some(Duration::from_secs(10)),
+                ..BagOptions::default()
+            },
+            queue_messages: 1 << 16,
+        }
+    }
+}
+
+/// What was recorded, in `record.json` and on stderr.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct RecordSummary {
+    pub dir: PathBuf,
+    pub files: usize,
+    pub messages: u64,
+    /// Messages per topic.
+    pub topics: BTreeMap<String, u64>,
+    /// Samples that DDS reader histories dropped before the recorder took them (gaps in
+    /// writers' sequence numbers), per topic; empty when nothing was lost.
+    pub lost: BTreeMap<String, u64>,
+    /// Topics seen but not recorded, with why (e.g. a type with no embedded definition).
+    pub skipped: BTreeMap<String, String>,
+    /// Wall seconds the recorder ran.
+    pub wall_s: f64,
+    /// Messages that waited for room in the queue to the writer thread.
+    pub waits_for_writer: u64,
+}
+
+enum Item {
+    /// The end: the writer closes the bag (later messages are not recorded).
+    Finish,
+    Topic(TopicInfo),
+    Message {
+        topic: u32,
+        log_ns: u64,
+        publish_ns: u64,
+        data: Vec<u8>,
+    },
+}
+
+/// Sim time by wall time, from `/clock` samples: the last few minutes of (wall, sim) pairs.
+#[derive(Debug, Default)]
+struct ClockHistory {
+    by_reception: VecDeque<(u64, u64)>,
+    by_source: VecDeque<(u64, u64)>,
+}
+
+impl ClockHistory {
+    /// Pairs kept: minutes of a fast lockstep run (600 steps per second).
+    const KEEP: usize = 1 << 17;
+
+    fn push(&mut self, received_ns: u64, sent_ns: u64, sim_ns: u64) {
+        for (q, wall) in [
+            (&mut self.by_reception, received_ns),
+            (&mut self.by_source, sent_ns),
+        ] {
+            if q.back().is_none_or(|&(w, _)| w <= wall) {
+                q.push_back((wall, sim_ns));
+            }
+            while q.len() > Self::KEEP {
+                q.pop_front();
+            }
+        }
+    }
+
+    fn at(q: &VecDeque<(u64, u64)>, wall_ns: u64) -> u64 {
+        let i = q.partition_point(|&(w, _)| w <= wall_ns);
+        if i == 0 { 0 } else { q[i - 1].1 }
+    }
+
+    fn log_ns(&self, received_ns: u64) -> u64 {
+        Self::at(&self.by_reception, received_ns)
+    }
+
+    fn publish_ns(&self, sent_ns: u64) -> u64 {
+        Self::at(&self.by_source, sent_ns)
+    }
+}
+
+/// State the tap, the DDS readers and the recorder share.
+struct Shared {
+    filter: TopicFilter,
+    /// Registered topics (name, type) by id; the id is the index.
+    topics: Mutex<Vec<(String, String)>>,
+    tx: SyncSender<Item>,
+    clock: Mutex<ClockHistory>,
+    /// The tap's id of `/clock`, once registered (`u64::MAX`: none).
+    tapped_clock: AtomicU64,
+    waits: AtomicU64,
+}
+
+impl Shared {
+    /// The id of topic `name`, registering it (and telling the writer) the first time.
+    /// `None` if the filter does not select it.
+    fn register(&self, name: &str, ros_type: &str, qos: QosProfile) -> Option<u32> {
+        if !self.filter.matches(name) {
+            return None;
+        }
+        let mut topics = self.topics.lock().ok()?;
+        if let Some(i) = topics.iter().position(|(n, _)| n == name) {
+            return u32::try_from(i).ok();
+        }
+        let id = u32::try_from(topics.len()).ok()?;
+        topics.push((name.to_string(), ros_type.to_string()));
+        // Under the lock, so the writer hears of a topic before any message on it.
+        self.send(Item::Topic(TopicInfo {
+            name: name.to_string(),
+            ros_type: ros_type.to_string(),
+            offered_qos: vec![qos],
+        }));
+        Some(id)
+    }
+
+    fn send(&self, item: Item) {
+        match self.tx.try_send(item) {
+            Ok(()) => {}
+            Err(std::sync::mpsc::TrySendError::Full(item)) => {
+                self.waits.fetch_add(1, Ordering::Relaxed);
+                // Wait for room: the run slows down instead of losing the message.
+                let _ = self.tx.send(item);
+            }
+            // The writer thread has stopped (it failed; `finish` reports why).
+            Err(std::sync::mpsc::TrySendError::Disconnected(_)) => {}
+        }
+    }
+
+    fn put(&self, topic: u32, log_ns: u64, publish_ns: u64, data: Vec<u8>) {
+        self.send(Item::Message {
+            topic,
+            log_ns,
+            publish_ns,
+            data,
+        });
+    }
+}
+
+impl TapSink for Shared {
+    fn topic(&self, name: &str, ros_type: &str, qos: &ros2_client::QosProfile) -> Option<TapTopic> {
+        let id = self.register(name, ros_type, bag_qos(qos))?;
+        if name == "/clock" {
+            self.tapped_clock.store(u64::from(id), Ordering::Relaxed);
+        }
+        Some(TapTopic(id))
+    }
+
+    fn put(&self, topic: TapTopic, sim_ns: u64, payload: &[u8]) {
+        if u64::from(topic.0) == self.tapped_clock.load(Ordering::Relaxed)
+            && let Ok(mut c) = self.clock.lock()
+        {
+            // A tapped /clock is published now: DDS samples received from here on belong
+            // to this step.
+            let now = wall_ns(Timestamp::now());
+            c.push(now, now, sim_ns);
+        }
+        Shared::put(self, topic.0, sim_ns, sim_ns, payload.to_vec());
+    }
+}
+
+/// A handle DDS readers feed a [`Recorder`] through.
+#[derive(Clone)]
+pub struct RecorderHandle(Arc<Shared>);
+
+/// A running recorder: the bag writer on its thread, and the handles that feed it.
+pub struct Recorder {
+    shared: Arc<Shared>,
+    thread: Option<std::thread::JoinHandle<Result<BagSummary, bag::BagError>>>,
+    started: Instant,
+    dir: PathBuf,
+}
+
+impl Recorder {
+    /// Create the bag and start its writer thread.
+    pub fn start(options: RecorderOptions) -> Result<Self, bag::BagError> {
+        let writer = BagWriter::create(&options.dir, options.bag.clone())?;
+        let (tx, rx) = sync_channel(options.queue_messages.max(1));
+        let thread = std::thread::Builder::new()
+            .name("bag_writer".into())
+            .spawn(move || write_bag(writer, rx))
+            .map_err(|e| bag::BagError::Io {
+                path: options.dir.clone(),
+                source: e,
+            })?;
+        Ok(Self {
+            shared: Arc::new(Shared {
+                filter: options.filter,
+                topics: Mutex::new(Vec::new()),
+                tx,
+                clock: Mutex::new(ClockHistory::default()),
+                tapped_clock: AtomicU64::new(u64::MAX),
+                waits: AtomicU64::new(0),
+            }),
+            thread: Some(thread),
+            started: Instant::now(),
+            dir: options.dir,
+        })
+    }
+
+    /// A tap for nodes in this process.
+    pub fn tap(&self) -> Tap {
+        Tap::new(Arc::clone(&self.shared) as Arc<dyn TapSink>)
+    }
+
+    /// What the DDS readers feed (they may run in a task of their own).
+    pub fn handle(&self) -> RecorderHandle {
+        RecorderHandle(Arc::clone(&self.shared))
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Close the bag: wait for the writer to drain the queue and write the final
+    /// `metadata.yaml`. `readers` adds what the DDS side saw.
+    pub fn finish(mut self, readers: Option<&DdsReaders>) -> Result<RecordSummary, bag::BagError> {
+        let waits = self.shared.waits.load(Ordering::Relaxed);
+        // Everything queued before this is written; a tap still held somewhere writes
+        // into a closed queue and is ignored.
+        self.shared.send(Item::Finish);
+        let Self {
+            thread,
+            started,
+            dir,
+            ..
+        } = &mut self;
+        let summary = match thread.take().map(std::thread::JoinHandle::join) {
+            Some(Ok(r)) => r?,
+            Some(Err(_)) => {
+                return Err(bag::BagError::Mcap("the bag writer thread panicked".into()));
+            }
+            None => {
+                return Err(bag::BagError::Mcap(
+                    "the recorder was finished twice".into(),
+                ));
+            }
+        };
+        let mut out = RecordSummary {
+            dir: dir.clone(),
+            files: summary.files,
+            messages: summary.messages,
+            topics: summary.counts,
+            wall_s: started.elapsed().as_secs_f64(),
+            waits_for_writer: waits,
+            ..RecordSummary::default()
+        };
+        if let Some(r) = readers {
+            out.lost = r
+                .lost
+                .iter()
+                .filter(|(_, n)| **n > 0)
+                .map(|(k, v)| (k.clone(), *v))
+                .collect();
+            out.skipped = r.skipped.clone();
+        }
+        Ok(out)
+    }
+}
+
+/// The writer thread: topics and messages from the queue into the bag, until every sender
+/// is gone. A write that fails ends the recording with that error (the files closed so far
+/// stay readable).
+fn write_bag(mut writer: BagWriter, rx: Receiver<Item>) -> Result<BagSummary, bag::BagError> {
+    let mut ids = Vec::new();
+    let mut failed = None;
+    for item in rx {
+        if failed.is_some() {
+            continue; // drain, so no sender waits forever
+        }
+        let result = match item {
+            Item::Finish => break,
+            Item::Topic(info) => writer.add_topic(info).map(|id| ids.push(id)),
+            Item::Message {
+                topic,
+                log_ns,
+                publish_ns,
+                data,
+            } => match ids.get(topic as usize) {
+                Some(&id) => writer.write(id, log_ns, publish_ns, &data),
+                None => Err(bag::BagError::Schema(format!(
+                    "message on unknown topic {topic}"
+                ))),
+            },
+        };
+        if let Err(e) = result {
+            failed = Some(e);
+        }
+    }
+    let summary = writer.finish();
+    match failed {
+        Some(e) => Err(e),
+        None => summary,
+    }
+}
+
+/// A sample as it came off the wire: the CDR bytes with their encapsulation header.
+pub struct RawSample(pub Vec<u8>);
+
+/// rustdds adapter that keeps a sample's bytes (with the representation identifier the
+/// sample came with; the two option bytes, zero for CDR, are not passed on by rustdds).
+pub struct RawAdapter;
+
+#[derive(Clone)]
+pub struct RawDecoder;
+
+impl no_key::DeserializerAdapter<RawSample> for RawAdapter {
+    type Error = rustdds::serialization::Error;
+    type Decoded = RawSample;
+
+    fn supported_encodings() -> &'static [RepresentationIdentifier] {
+        &[
+            RepresentationIdentifier::CDR_LE,
+            RepresentationIdentifier::CDR_BE,
+        ]
+    }
+
+    fn transform_decoded(decoded: RawSample) -> RawSample {
+        decoded
+    }
+}
+
+impl no_key::DefaultDecoder<RawSample> for RawAdapter {
+    type Decoder = RawDecoder;
+    const DECODER: RawDecoder = RawDecoder;
+}
+
+impl<'de> no_key::Decode<'de, RawSample> for RawDecoder {
+    type Error = rustdds::serialization::Error;
+
+    fn decode_bytes(
+        self,
+        input: &'de [u8],
+        encoding: RepresentationIdentifier,
+    ) -> Result<RawSample, Self::Error> {
+        let mut bytes = Vec::with_capacity(4 + input.len());
+        bytes.extend_from_slice(&encoding.to_bytes());
+        bytes.extend_from_slice(&[0, 0]);
+        bytes.extend_from_slice(input);
+        Ok(RawSample(bytes))
+    }
+}
+
+type RawReader = no_key::SimpleDataReader<RawSample, RawAdapter>;
+
+/// Which readers have something to take.
+struct Ready {
+    indices: Mutex<Vec<usize>>,
+    notify: tokio::sync::Notify,
+}
+
+struct ReaderWake {
+    index: usize,
+    ready: Arc<Ready>,
+}
+
+impl Wake for ReaderWake {
+    fn wake(self: Arc<Self>) {
+        self.wake_by_ref();
+    }
+
+    fn wake_by_ref(self: &Arc<Self>) {
+        if let Ok(mut v) = self.ready.indices.lock() {
+            v.push(self.index);
+        }
+        self.ready.notify.notify_one();
+    }
+}
+
+struct Reader {
+    name: String,
+    /// The recorder's topic id.
+    topic: u32,
+    reader: RawReader,
+    waker: Waker,
+    is_clock: bool,
+    /// Last sequence number seen per writer (gaps are lost samples).
+    last_seq: HashMap<GUID, i64>,
+}
+
+/// The recorder's DDS readers (module docs).
+pub struct DdsReaders {
+    participant: rustdds::DomainParticipant,
+    subscriber: Subscriber,
+    readers: Vec<Reader>,
+    ready: Arc<Ready>,
+    /// DDS topic names already decided on (subscribed or skipped).
+    seen: HashSet<String>,
+    lost: BTreeMap<String, u64>,
+    skipped: BTreeMap<String, String>,
+    depth: i32,
+}
+
+/// Nanoseconds since the epoch of a DDS timestamp.
+fn wall_ns(t: Timestamp) -> u64 {
+    let ticks = t.to_ticks();
+    let secs = ticks >> 32;
+    let frac = ticks & 0xFFFF_FFFF;
+    secs * 1_000_000_000 + ((frac * 1_000_000_000) >> 32)
+}
+
+/// `rt/epuck_0/odom` → `/epuck_0/odom`; other DDS topics (services, ROS's own
+/// `ros_discovery_info`) are not topics a bag holds.
+fn ros_topic_name(dds_name: &str) -> Option<String> {
+    dds_name.strip_prefix("rt/").map(|n| format!("/{n}"))
+}
+
+/// `pkg::msg::dds_::Type_` → `pkg/msg/Type`.
+fn ros_type_name(dds_type: &str) -> Option<String> {
+    let (pkg, rest) = dds_type.split_once("::msg::dds_::")?;
+    let name = rest.strip_suffix('_')?;
+    (!pkg.is_empty() && !name.is_empty()).then(|| format!("{pkg}/msg/{name}"))
+}
+
+impl DdsReaders {
+    /// Readers in `context`'s participant, with histories of `depth` samples per writer.
+    pub fn new(context: &ros2_client::Context, depth: i32) -> Result<Self, String> {
+        let participant = context.domain_participant();
+        let subscriber = participant
+            .create_subscriber(&QosPolicyBuilder::new().build())
+            .map_err(|e| format!("create subscriber: {e:?}"))?;
+        Ok(Self {
+            participant,
+            subscriber,
+            readers: Vec::new(),
+            ready: Arc::new(Ready {
+                indices: Mutex::new(Vec::new()),
+                notify: tokio::sync::Notify::new(),
+            }),
+            seen: HashSet::new(),
+            lost: BTreeMap::new(),
+            skipped: BTreeMap::new(),
+            depth: depth.max(1),
+        })
+    }
+
+    /// Readers for every topic discovery shows (in other participants) that the recorder
+    /// selects and has not decided on yet.
+    pub fn discover(&mut self, context: &ros2_client::Context, recorder: &RecorderHandle) {
+        let mut by_topic: BTreeMap<String, (String, bool, bool)> = BTreeMap::new();
+        for w in context.domain_participant().discovered_writers() {
+            let t = &w.publication_topic_data;
+            if self.seen.contains(&t.topic_name) {
+                continue;
+            }
+            let reliable = matches!(t.reliability, Some(policy::Reliability::Reliable { .. }));
+            let transient = matches!(
+                t.durability,
+                Some(policy::Durability::TransientLocal | policy::Durability::Transient)
+            );
+            let e =
+                by_topic
+                    .entry(t.topic_name.clone())
+                    .or_insert((t.type_name.clone(), true, true));
+            e.1 &= reliable;
+            e.2 &= transient;
+        }
+        for (dds_name, (dds_type, reliable, transient)) in by_topic {
+            self.seen.insert(dds_name.clone());
+            let Some(name) = ros_topic_name(&dds_name) else {
+                continue;
+            };
+            if !recorder.0.filter.matches(&name) {
+                continue;
+            }
+            let Some(ros_type) = ros_type_name(&dds_type) else {
+                self.skipped
+                    .insert(name, format!("DDS type {dds_type} is not a ROS 2 message"));
+                continue;
+            };
+            if let Err(e) = self.subscribe(&name, &ros_type, reliable, transient, recorder) {
+                self.skipped.insert(name, e);
+            }
+        }
+    }
+
+    /// A reader of topic `name` (ROS name) of `ros_type`.
+    pub fn subscribe(
+        &mut self,
+        name: &str,
+        ros_type: &str,
+        reliable: bool,
+        transient_local: bool,
+        recorder: &RecorderHandle,
+    ) -> Result<(), String> {
+        let dds_name = format!("rt{name}");
+        self.seen.insert(dds_name.clone());
+        if definition::find_ros_type(ros_type).is_none() {
+            return Err(format!(
+                "type {ros_type} has no embedded definition (a bag of it could not be decoded)"
+            ));
+        }
+        let (pkg, type_base) = ros_type
+            .split_once("/msg/")
+            .ok_or_else(|| format!("{ros_type} is not pkg/msg/Type"))?;
+        let qos = QosPolicyBuilder::new()
+            .reliability(if reliable {
+                policy::Reliability::Reliable {
+                    max_blocking_time: rustdds::Duration::from_millis(100),
+                }
+            } else {
+                policy::Reliability::BestEffort
+            })
+            .durability(if transient_local {
+                policy::Durability::TransientLocal
+            } else {
+                policy::Durability::Volatile
+            })
+            .history(policy::History::KeepLast { depth: self.depth })
+            .build();
+        let topic = self
+            .participant
+            .create_topic(
+                dds_name,
+                format!("{pkg}::msg::dds_::{type_base}_"),
+                &qos,
+                TopicKind::NoKey,
+            )
+            .map_err(|e| format!("create topic: {e:?}"))?;
+        let reader: RawReader = self
+            .subscriber
+            .create_simple_datareader_no_key::<RawSample, RawAdapter>(&topic, Some(qos))
+            .map_err(|e| format!("create reader: {e:?}"))?;
+        // History unknown for a discovered writer (rmw says so too): rosbag2's UNKNOWN, 3.
+        let mut offered = QosProfile::new(reliable, transient_local, 0);
+        offered.history = 3;
+        let Some(id) = recorder.0.register(name, ros_type, offered) else {
+            return Err("not selected".into());
+        };
+        let index = self.readers.len();
+        let waker = Waker::from(Arc::new(ReaderWake {
+            index,
+            ready: Arc::clone(&self.ready),
+        }));
+        reader.set_waker(Some(waker.clone()));
+        self.readers.push(Reader {
+            name: name.to_string(),
+            topic: id,
+            reader,
+            waker,
+            is_clock: name == "/clock",
+            last_seq: HashMap::new(),
+        });
+        // Samples may have arrived before the waker was set.
+        if let Ok(mut v) = self.ready.indices.lock() {
+            v.push(index);
+        }
+        self.ready.notify.notify_one();
+        Ok(())
+    }
+
+    /// Wait until a reader has something, or `timeout`.
+    pub async fn wait(&self, timeout: Duration) {
+        let _ = tokio::time::timeout(timeout, self.ready.notify.notified()).await;
+    }
+
+    /// Take everything the woken readers hold and hand it to the recorder with its sim
+    /// times. `/clock` is taken last, so every clock sample received before the other
+    /// samples is known when their times are looked up.
+    pub fn drain(&mut self, recorder: &RecorderHandle) {
+        let mut woken = match self.ready.indices.lock() {
+            Ok(mut v) => std::mem::take(&mut *v),
+            Err(_) => return,
+        };
+        woken.sort_unstable();
+        woken.dedup();
+        let (clocks, others): (Vec<usize>, Vec<usize>) =
+            woken.into_iter().partition(|&i| self.readers[i].is_clock);
+        let mut batch: Vec<(u32, u64, u64, Vec<u8>)> = Vec::new();
+        for i in others.into_iter().chain(clocks) {
+            let r = &mut self.readers[i];
+            r.reader.set_waker(Some(r.waker.clone()));
+            loop {
+                let dcc = match r.reader.try_take_one() {
+                    Ok(Some(dcc)) => dcc,
+                    Ok(None) => break,
+                    Err(_) => continue,
+                };
+                let seq = i64::from(dcc.sequence_number);
+                if let Some(last) = r.last_seq.insert(dcc.writer_guid, seq)
+                    && seq > last + 1
+                {
+                    *self.lost.entry(r.name.clone()).or_default() += (seq - last - 1) as u64;
+                }
+                let received = wall_ns(dcc.receive_instant);
+                let sent = dcc
+                    .write_options
+                    .source_timestamp()
+                    .map_or(received, wall_ns);
+                let data = dcc.sample.0;
+                if r.is_clock
+                    && let Ok(c) = epuck_interfaces::cdr::deserialize::<Clock>(&data)
+                    && let Ok(mut h) = recorder.0.clock.lock()
+                {
+                    h.push(received, sent, epuck_interfaces::dds::time_ns(c.clock));
+                }
+                batch.push((r.topic, received, sent, data));
+            }
+            r.reader.drain_read_notifications();
+        }
+        let Ok(h) = recorder.0.clock.lock() else {
+            return;
+        };
+        let timed: Vec<_> = batch
+            .into_iter()
+            .map(|(topic, received, sent, data)| {
+                (topic, h.log_ns(received), h.publish_ns(sent), data)
+            })
+            .collect();
+        drop(h);
+        for (topic, log_ns, publish_ns, data) in timed {
+            recorder.0.put(topic, log_ns, publish_ns, data);
+        }
+    }
+
+    /// Number of topics read.
+    pub fn len(&self) -> usize {
+        self.readers.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.readers.is_empty()
+    }
+}
+
+impl RecorderHandle {
+    /// Wall time (ns since the epoch) of the latest `/clock` heard, if any.
+    pub fn last_clock_wall_ns(&self) -> Option<u64> {
+        self.0
+            .clock
+            .lock()
+            .ok()
+            .and_then(|c| c.by_reception.back().map(|&(w, _)| w))
+    }
+}
+
+/// When [`read_until`] stops by itself.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct StopWhen {
+    /// After this much wall time.
+    pub after: Option<Duration>,
+    /// Once `/clock` has been heard and then not for this long.
+    pub clock_idle: Option<Duration>,
+}
+
+/// Feed the recorder from `readers` until `stop` turns true (or a [`StopWhen`] holds):
+/// take what every woken reader holds, and every 100 ms, with `discover`, subscribe to new
+/// topics. Needs a tokio runtime.
+pub async fn read_until(
+    context: &ros2_client::Context,
+    readers: &mut DdsReaders,
+    recorder: &RecorderHandle,
+    discover: bool,
+    when: StopWhen,
+    mut stop: tokio::sync::watch::Receiver<bool>,
+) {
+    const DISCOVERY: Duration = Duration::from_millis(100);
+    let started = Instant::now();
+    let mut discovered_at: Option<Instant> = None;
+    loop {
+        if *stop.borrow() {
+            break;
+        }
+        if discover && discovered_at.is_none_or(|t| t.elapsed() >= DISCOVERY) {
+            readers.discover(context, recorder);
+            discovered_at = Some(Instant::now());
+        }
+        tokio::select! {
+            _ = readers.wait(DISCOVERY) => {}
+            _ = stop.changed() => {}
+        }
+        readers.drain(recorder);
+        if when.after.is_some_and(|d| started.elapsed() >= d) {
+            break;
+        }
+        if let (Some(idle), Some(last)) = (when.clock_idle, recorder.last_clock_wall_ns()) {
+            let now = wall_ns(Timestamp::now());
+            if now.saturating_sub(last) >= idle.as_nanos() as u64 {
+                break;
+            }
+        }
+    }
+    // What arrived up to the stop.
+    readers.drain(recorder);
+}

@@ -1,0 +1,1 @@
+//! `swarm replay`: a bag published back onto DDS.
