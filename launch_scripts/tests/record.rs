@@ -407,3 +407,110 @@ fn swarm_record_records_a_launch_and_a_killed_recorder_leaves_its_closed_files()
         "at most the open file is lost: {unlisted:?}"
     );
 }
+
+/// `swarm replay` publishes a bag back onto DDS: an rclpy node (tests/python/replay_echo.py,
+/// reliable keep-all subscriptions, our messages decoded by the colcon-built
+/// epuck_interfaces) receives every replayed topic with the recorded count and the
+/// recorded stamps in the recorded order.
+#[test]
+fn a_replayed_bag_is_heard_by_rclpy_with_the_recorded_counts_and_order() {
+    use std::io::{BufRead, BufReader, Read};
+    require_private_netns();
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    let mut a: Vec<String> = vec![
+        "adapt".into(),
+        "--out".into(),
+        run.display().to_string(),
+        "--record".into(),
+        "0".into(),
+    ];
+    a.extend(common_args());
+    swarm(&a.iter().map(String::as_str).collect::<Vec<_>>(), 175);
+    let bag = run.join("bag");
+    let topics = [
+        ("/clock", "rosgraph_msgs/msg/Clock"),
+        ("/tf", "tf2_msgs/msg/TFMessage"),
+        ("/swarm/status", "epuck_interfaces/msg/SwarmStatus"),
+        ("/swarm/markers", "visualization_msgs/msg/MarkerArray"),
+        ("/epuck_0/odom", "nav_msgs/msg/Odometry"),
+        ("/epuck_1/observation", "epuck_interfaces/msg/Observation"),
+        ("/epuck_2/ps3", "sensor_msgs/msg/Range"),
+        (
+            "/epuck_3/search_activity",
+            "epuck_interfaces/msg/SearchActivity",
+        ),
+        ("/epuck_4/cmd_vel", "geometry_msgs/msg/Twist"),
+    ];
+    let specs: Vec<String> = topics
+        .iter()
+        .flat_map(|(n, t)| ["--topic".to_string(), format!("{n}={t}")])
+        .collect();
+    let mut echo = ros_env::spawn_python(
+        "replay_echo.py",
+        &specs.iter().map(String::as_str).collect::<Vec<_>>(),
+        true,
+        175,
+    );
+    let mut lines = BufReader::new(echo.stdout.take().unwrap());
+    let mut line = String::new();
+    lines.read_line(&mut line).expect("echo's first line");
+    assert_eq!(line.trim(), "READY", "replay_echo.py did not start");
+    let names: Vec<&str> = topics.iter().map(|(n, _)| *n).collect();
+    let out = swarm(
+        &[
+            "replay",
+            bag.to_str().unwrap(),
+            "--topics",
+            &names.join(","),
+            "--wait-for-readers",
+            "1",
+            "--start-timeout-s",
+            "60",
+        ],
+        175,
+    );
+    let summary: Value =
+        serde_json::from_str(String::from_utf8_lossy(&out.stdout).trim()).expect("summary");
+    let mut rest = String::new();
+    lines.read_to_string(&mut rest).expect("echo's output");
+    let status = echo.wait().expect("echo exits");
+    assert!(status.success(), "replay_echo.py: {status}\n{rest}");
+    let heard: Value = serde_json::from_str(rest.trim()).expect("echo's JSON");
+
+    let recorded = messages(&bag, u64::MAX);
+    for (name, ty) in topics {
+        let want = &recorded[name];
+        let got = &heard[name];
+        assert_eq!(
+            got["count"].as_u64(),
+            Some(want.len() as u64),
+            "{name}: heard vs recorded"
+        );
+        assert_eq!(
+            summary["topics"][name].as_u64(),
+            Some(want.len() as u64),
+            "{name} replayed"
+        );
+        if ["/Twist", "/TFMessage", "/MarkerArray"]
+            .iter()
+            .any(|t| ty.ends_with(t))
+        {
+            continue; // no stamp of their own: the count is what can be compared
+        }
+        // The recorded stamps, in the recorded order (the stamp is in the message).
+        let want_stamps: Vec<u64> = want.iter().map(|m| m.publish_ns).collect();
+        let got_stamps: Vec<u64> = got["stamps_ns"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_u64().expect("a stamp"))
+            .collect();
+        assert_eq!(got_stamps, want_stamps, "{name}: stamps in order");
+    }
+    println!(
+        "rclpy heard {} messages on {} topics, as recorded",
+        summary["messages"],
+        topics.len()
+    );
+}

@@ -11,6 +11,7 @@ pub mod evaluate;
 pub mod landscape;
 pub mod launch;
 pub mod record;
+pub mod replay;
 pub mod reproduce;
 pub mod sensitivity;
 
@@ -60,6 +61,9 @@ enum Command {
     /// Record the DDS graph as a rosbag2 bag (MCAP storage): every topic discovery shows,
     /// or those named; CDR bytes as they came off the wire, in simulated time (/clock).
     Record(record::RecordArgs),
+    /// Publish a bag back onto DDS with /clock (as `ros2 bag play --clock`), as fast as
+    /// readers keep up or at --rate, so RViz, Foxglove or rclpy see a recorded run live.
+    Replay(replay::ReplayArgs),
     /// One robot's search and adapter nodes in a process of their own (started by
     /// `launch --processes per-robot`; runs until SIGINT or SIGTERM).
     #[command(hide = true)]
@@ -84,5 +88,6 @@ pub fn main() -> Result<()> {
         Command::Launch(args) => launch::launch(&args),
         Command::Robot(args) => launch::robot(&args),
         Command::Record(args) => record::record(&args),
+        Command::Replay(args) => replay::replay(&args),
     }
 }

@@ -1,1 +1,414 @@
-//! `swarm replay`: a bag published back onto DDS.
+//! `swarm replay`: a bag published back onto DDS, as `ros2 bag play --clock` would, so that
+//! RViz, Foxglove or an rclpy script see a recorded run live.
+//!
+//! Every selected topic gets a writer of its recorded type with the QoS its recorded
+//! writers offered (reliability, durability, depth), and every message goes out with its
+//! recorded bytes, in log-time order (ties in the bag's order). `/clock`: a bag that holds
+//! it (ours do: the simulator's) replays it as recorded, so readers with `use_sim_time`
+//! follow the recorded sim time; for a bag without one, a `/clock` with each new log time is
+//! published before the messages of that time.
+//!
+//! Pace (`--rate`): by default as fast as the readers keep up (reliable writers wait for
+//! acknowledgements once their send window is full, so nothing is dropped for a reliable
+//! reader); `--rate R` plays R seconds of recorded time per wall second (1 = real time).
+
+use std::cmp::Reverse;
+use std::collections::{BTreeMap, BinaryHeap};
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use epuck_interfaces::bag::{BagMessage, BagReader};
+use epuck_interfaces::msg::builtin_interfaces::Time;
+use epuck_interfaces::msg::rosgraph_msgs::Clock;
+use ros2_client::qos::{Durability, History, Liveliness, Reliability, WhenFull};
+use ros2_client::{
+    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, QosProfile, WriteError,
+};
+use serde::Serialize;
+use serde::ser::SerializeTuple;
+
+use super::topics::TopicFilter;
+
+/// A CDR body written verbatim: a tuple of bytes, which the CDR serializer writes with no
+/// length and no padding (bytes align to 1), behind the little-endian encapsulation header
+/// rustdds puts first.
+pub struct RawBody(pub Vec<u8>);
+
+impl Serialize for RawBody {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut t = s.serialize_tuple(self.0.len())?;
+        for b in &self.0 {
+            t.serialize_element(b)?;
+        }
+        t.end()
+    }
+}
+
+/// How fast to play.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Pace {
+    /// As fast as reliable readers acknowledge.
+    AsFastAsReadersKeepUp,
+    /// Recorded seconds per wall second.
+    Rate(f64),
+}
+
+/// How a replay runs.
+#[derive(Debug, Clone)]
+pub struct ReplayOptions {
+    pub filter: TopicFilter,
+    pub pace: Pace,
+    /// Before the first message, wait until every writer has this many matched readers
+    /// (at most `start_timeout`).
+    pub wait_for_readers: usize,
+    pub start_timeout: Duration,
+    /// And then this long.
+    pub start_delay: Duration,
+}
+
+/// What a replay did.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct ReplaySummary {
+    pub messages: u64,
+    pub topics: BTreeMap<String, u64>,
+    /// Recorded time played, seconds.
+    pub recorded_s: f64,
+    pub wall_s: f64,
+    /// Writes that found the send window full and waited for readers.
+    pub waits_for_readers: u64,
+    /// Topics of the bag not played, with why.
+    pub skipped: BTreeMap<String, String>,
+    /// Messages that came out of the bag later than a later-stamped one already played.
+    pub out_of_order: u64,
+    /// `/clock` messages made from log times (a bag without `/clock`).
+    pub clocks_made: u64,
+}
+
+/// Why a replay failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    #[error(transparent)]
+    Bag(#[from] epuck_interfaces::bag::BagError),
+    #[error("DDS: {0}")]
+    Dds(String),
+    #[error("{0}")]
+    Refused(String),
+}
+
+fn dds<E: std::fmt::Debug>(what: &'static str) -> impl Fn(E) -> ReplayError {
+    move |e| ReplayError::Dds(format!("{what}: {e:?}"))
+}
+
+/// Messages held to put the bag in log-time order: a DDS recorder's files are in log-time
+/// order only up to the recorder's batches.
+const REORDER_WINDOW: usize = 1 << 14;
+
+/// How long the writers are kept after the last message.
+const LINGER: Duration = Duration::from_millis(500);
+
+/// The QoS to replay a topic with: the recorded writers' (the first profile), reliable
+/// writers waiting for readers' acknowledgements.
+fn replay_qos(recorded: Option<&epuck_interfaces::bag::QosProfile>) -> QosProfile {
+    let reliable = recorded.is_none_or(|q| q.is_reliable());
+    let transient = recorded.is_some_and(|q| q.is_transient_local());
+    let depth = recorded
+        .map(|q| q.depth)
+        .filter(|&d| d > 0 && d <= 10_000)
+        .unwrap_or(10) as usize;
+    QosProfile {
+        reliability: if reliable {
+            Reliability::Reliable {
+                when_full: WhenFull::Wait(Duration::from_secs(1)),
+            }
+        } else {
+            Reliability::BestEffort
+        },
+        durability: if transient {
+            Durability::TransientLocal
+        } else {
+            Durability::Volatile
+        },
+        history: History::KeepLast { depth },
+        deadline: None,
+        lifespan: None,
+        liveliness: Liveliness::Automatic,
+        liveliness_lease: None,
+    }
+}
+
+/// `/epuck_0/odom` as a ros2-client name.
+fn topic_name(name: &str) -> Result<Name, String> {
+    let (ns, base) = name
+        .rsplit_once('/')
+        .ok_or_else(|| format!("{name} is not an absolute topic name"))?;
+    Name::new(if ns.is_empty() { "/" } else { ns }, base).map_err(|e| format!("{name}: {e:?}"))
+}
+
+struct Writer {
+    publisher: Publisher<RawBody>,
+    name: String,
+}
+
+/// Play `bag` onto DDS through `context` until done or `stop`.
+pub async fn replay(
+    context: &Context,
+    bag: &Path,
+    options: &ReplayOptions,
+    stop: tokio::sync::watch::Receiver<bool>,
+) -> Result<ReplaySummary, ReplayError> {
+    let reader = BagReader::open(bag)?;
+    let mut node = context
+        .new_node(
+            NodeName::new("/", "swarm_replay").map_err(dds("node name"))?,
+            NodeOptions::new().enable_rosout(false),
+        )
+        .map_err(dds("create node"))?;
+    let mut summary = ReplaySummary::default();
+    let mut writers: BTreeMap<String, Writer> = BTreeMap::new();
+    let mut has_clock = false;
+    for t in &reader.metadata().topics_with_message_count {
+        let m = &t.topic_metadata;
+        if !options.filter.matches(&m.name) {
+            continue;
+        }
+        let Some((pkg, ty)) = m.ros_type.split_once("/msg/") else {
+            summary.skipped.insert(
+                m.name.clone(),
+                format!("type {} is not pkg/msg/Type", m.ros_type),
+            );
+            continue;
+        };
+        let name = match topic_name(&m.name) {
+            Ok(n) => n,
+            Err(e) => {
+                summary.skipped.insert(m.name.clone(), e);
+                continue;
+            }
+        };
+        let qos = replay_qos(m.offered_qos_profiles.first());
+        let topic = node
+            .create_topic(&name, MessageTypeName::new(pkg, ty), &qos)
+            .map_err(dds("create topic"))?;
+        let publisher = node
+            .create_publisher(&topic, Some(qos))
+            .map_err(dds("create publisher"))?;
+        has_clock |= m.name == "/clock";
+        writers.insert(
+            m.name.clone(),
+            Writer {
+                publisher,
+                name: m.name.clone(),
+            },
+        );
+    }
+    if writers.is_empty() {
+        return Err(ReplayError::Refused(format!(
+            "{}: no topic of the bag is selected (topics: {})",
+            bag.display(),
+            reader
+                .metadata()
+                .topics_with_message_count
+                .iter()
+                .map(|t| t.topic_metadata.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
+    // A bag without /clock: make one from the log times.
+    let made_clock: Option<Publisher<Clock>> = if has_clock {
+        None
+    } else {
+        let q = replay_qos(None);
+        let topic = node
+            .create_topic(
+                &topic_name("/clock").map_err(ReplayError::Refused)?,
+                MessageTypeName::new(Clock::PACKAGE, Clock::NAME),
+                &q,
+            )
+            .map_err(dds("create topic"))?;
+        Some(
+            node.create_publisher(&topic, Some(q))
+                .map_err(dds("create publisher"))?,
+        )
+    };
+    wait_for_readers(context, &node, &writers, options, &stop).await;
+    if *stop.borrow() {
+        return Ok(summary);
+    }
+    let started = Instant::now();
+    let mut first_ns: Option<u64> = None;
+    let mut last_played_ns = 0u64;
+    let mut last_clock_ns: Option<u64> = None;
+    let mut heap: BinaryHeap<Reverse<(u64, u64, usize)>> = BinaryHeap::new();
+    let mut held: Vec<Option<BagMessage>> = Vec::new();
+    let mut free: Vec<usize> = Vec::new();
+    let mut seq = 0u64;
+    let mut messages = reader.messages();
+    let mut exhausted = false;
+    loop {
+        if *stop.borrow() {
+            break;
+        }
+        // Fill the reorder window.
+        while !exhausted && heap.len() < REORDER_WINDOW {
+            match messages.next() {
+                None => exhausted = true,
+                Some(m) => {
+                    let m = m?;
+                    if !writers.contains_key(&*m.topic) {
+                        continue;
+                    }
+                    let slot = match free.pop() {
+                        Some(i) => {
+                            held[i] = Some(m);
+                            i
+                        }
+                        None => {
+                            held.push(Some(m));
+                            held.len() - 1
+                        }
+                    };
+                    let t = held[slot].as_ref().map_or(0, |m| m.log_time_ns);
+                    heap.push(Reverse((t, seq, slot)));
+                    seq += 1;
+                }
+            }
+        }
+        let Some(Reverse((t, _, slot))) = heap.pop() else {
+            break;
+        };
+        let Some(m) = held[slot].take() else {
+            continue;
+        };
+        free.push(slot);
+        let first = *first_ns.get_or_insert(t);
+        if t < last_played_ns {
+            summary.out_of_order += 1;
+        }
+        last_played_ns = last_played_ns.max(t);
+        if let Pace::Rate(rate) = options.pace {
+            let due = started + Duration::from_secs_f64((t - first) as f64 / 1e9 / rate);
+            let now = Instant::now();
+            if due > now {
+                tokio::time::sleep(due - now).await;
+            }
+        } else {
+            // Let the runtime (and a stop) in now and then.
+            if summary.messages % 256 == 0 {
+                tokio::task::yield_now().await;
+            }
+        }
+        if let Some(clock) = &made_clock
+            && last_clock_ns != Some(t)
+        {
+            last_clock_ns = Some(t);
+            let c = Clock {
+                clock: Time::from_nanos(i64::try_from(t).unwrap_or(i64::MAX)),
+            };
+            publish_patiently(clock, c, &mut summary)?;
+            summary.clocks_made += 1;
+        }
+        let Some(w) = writers.get(&*m.topic) else {
+            continue;
+        };
+        let body = match m.data.get(..4) {
+            Some([0x00, 0x01, _, _]) => m.data[4..].to_vec(),
+            Some(header) => {
+                summary.skipped.entry(w.name.clone()).or_insert_with(|| {
+                    format!("encapsulation {header:02x?}: only little-endian CDR is replayed")
+                });
+                continue;
+            }
+            None => {
+                summary
+                    .skipped
+                    .entry(w.name.clone())
+                    .or_insert_with(|| "a message shorter than its CDR header".into());
+                continue;
+            }
+        };
+        publish_patiently(&w.publisher, RawBody(body), &mut summary)?;
+        summary.messages += 1;
+        *summary.topics.entry(w.name.clone()).or_default() += 1;
+        summary.recorded_s = (t - first) as f64 / 1e9;
+    }
+    summary.wall_s = started.elapsed().as_secs_f64();
+    // A reliable writer dropped at once can lose its last samples for readers in other
+    // processes that have not acknowledged them yet.
+    tokio::time::sleep(LINGER).await;
+    Ok(summary)
+}
+
+/// Publish, waiting while the send window is full of unacknowledged samples (each wait
+/// counted); a message still not sent after a minute, which only a reader that stopped
+/// acknowledging causes, is an error.
+fn publish_patiently<M: Serialize>(
+    publisher: &Publisher<M>,
+    mut message: M,
+    summary: &mut ReplaySummary,
+) -> Result<(), ReplayError> {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        match publisher.publish(message) {
+            Ok(()) => return Ok(()),
+            Err(WriteError::WouldBlock { data }) => {
+                summary.waits_for_readers += 1;
+                if Instant::now() >= deadline {
+                    return Err(ReplayError::Refused(
+                        "a reader has not acknowledged anything for a minute".into(),
+                    ));
+                }
+                message = data;
+            }
+            Err(e) => return Err(ReplayError::Dds(format!("publish: {e}"))),
+        }
+    }
+}
+
+/// Wait for `--wait-for-readers` readers on every topic. Readers in other participants are
+/// counted from the participant's discovery database (ros2-client's matched counts miss
+/// some under bursts of discovery), readers of our own participant from ros2-client's.
+async fn wait_for_readers(
+    context: &Context,
+    node: &Node,
+    writers: &BTreeMap<String, Writer>,
+    options: &ReplayOptions,
+    stop: &tokio::sync::watch::Receiver<bool>,
+) {
+    if options.wait_for_readers > 0 {
+        let deadline = Instant::now() + options.start_timeout;
+        loop {
+            let discovered = context.domain_participant().discovered_readers();
+            let readers = |w: &Writer| {
+                let dds_name = format!("rt{}", w.name);
+                let remote = discovered
+                    .iter()
+                    .filter(|r| r.subscription_topic_data.topic_name() == &dds_name)
+                    .count();
+                remote.max(w.publisher.get_subscription_count(node))
+            };
+            let missing: Vec<&str> = writers
+                .values()
+                .filter(|w| readers(w) < options.wait_for_readers)
+                .map(|w| w.name.as_str())
+                .collect();
+            if missing.is_empty() || *stop.borrow() {
+                break;
+            }
+            if Instant::now() >= deadline {
+                eprintln!(
+                    "[swarm replay] after {:.0} s, {} topics have fewer than {} readers (e.g. {}); starting anyway",
+                    options.start_timeout.as_secs_f64(),
+                    missing.len(),
+                    options.wait_for_readers,
+                    missing[0]
+                );
+                break;
+            }
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+    }
+    if !options.start_delay.is_zero() {
+        tokio::time::sleep(options.start_delay).await;
+    }
+}
