@@ -264,7 +264,8 @@ fn in_process_and_dds_bags_of_the_same_evaluation_are_identical() {
 /// `swarm record` as a DDS node beside a launch: one recorder runs to the end (stopping by
 /// itself once /clock is silent) and holds every step; a second one, cutting a file every
 /// second, is SIGKILLed in the middle: its metadata.yaml lists the files it had closed,
-/// both readers open the bag, and what is lost is the file it had open (named here).
+/// both readers open the bag, and what is lost is the file it had open (named here); a
+/// third is stopped with SIGINT at the same moment and closes every file it wrote.
 #[test]
 fn swarm_record_records_a_launch_and_a_killed_recorder_leaves_its_closed_files() {
     require_private_netns();
@@ -297,6 +298,14 @@ fn swarm_record_records_a_launch_and_a_killed_recorder_leaves_its_closed_files()
         "record",
         "--out",
         killed.to_str().unwrap(),
+        "--split-s",
+        "1",
+    ]);
+    let interrupted = tmp.path().join("interrupted");
+    let interrupted_rec = spawn(&[
+        "record",
+        "--out",
+        interrupted.to_str().unwrap(),
         "--split-s",
         "1",
     ]);
@@ -333,6 +342,20 @@ fn swarm_record_records_a_launch_and_a_killed_recorder_leaves_its_closed_files()
     }
     killed_rec.kill().expect("SIGKILL the recorder");
     let _ = killed_rec.wait();
+    // SAFETY: kill(2) on a child we started and have not reaped.
+    unsafe {
+        libc::kill(interrupted_rec.id() as libc::pid_t, libc::SIGINT);
+    }
+    let interrupted_out = ros_env::collect(
+        interrupted_rec,
+        Duration::from_secs(60),
+        "the interrupted recorder",
+    );
+    assert!(
+        interrupted_out.status.success(),
+        "SIGINT: {}",
+        interrupted_out.stderr
+    );
     let status = ros_env::collect(launch, Duration::from_secs(300), "the launch").status;
     assert!(status.success(), "the launch failed");
     let whole_out = ros_env::collect(whole_rec, Duration::from_secs(60), "the whole recorder");
@@ -405,6 +428,30 @@ fn swarm_record_records_a_launch_and_a_killed_recorder_leaves_its_closed_files()
     assert!(
         unlisted.len() <= 1,
         "at most the open file is lost: {unlisted:?}"
+    );
+
+    // SIGINT: every file written is closed and listed, and the summary says what it holds.
+    let reader = BagReader::open(&interrupted).expect("an interrupted recorder's bag opens");
+    let files = std::fs::read_dir(&interrupted)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "mcap")
+        })
+        .count();
+    assert_eq!(
+        reader.metadata().relative_file_paths.len(),
+        files,
+        "every file listed"
+    );
+    let counts = reader_counts(&independent_readers(&interrupted));
+    let summary: Value = serde_json::from_str(interrupted_out.stdout.trim()).expect("summary");
+    assert_eq!(
+        summary["messages"].as_u64(),
+        Some(counts.values().sum::<u64>())
     );
 }
 
