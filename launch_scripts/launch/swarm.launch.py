@@ -12,8 +12,9 @@ launcher's executables, node names, namespaces, flags and parameters.
 
     ros2 launch launch_scripts swarm.launch.py robots:=50 iterations:=100 seed:=1
 
-`swarm launch` also writes iterations.csv; with this file, record /swarm/status and
-/swarm/particle_states yourself (e.g. ros2 bag).
+`swarm launch` also writes iterations.csv; with this file, record the run with
+`swarm record --out BAG` (a rosbag2 MCAP bag of every topic, in sim time) or
+`ros2 bag record -s mcap`, and play a bag back with `swarm replay BAG`.
 """
 
 import os

@@ -576,10 +576,24 @@ impl DdsReaders {
                 TopicKind::NoKey,
             )
             .map_err(|e| format!("create topic: {e:?}"))?;
-        let reader: RawReader = self
-            .subscriber
-            .create_simple_datareader_no_key::<RawSample, RawAdapter>(&topic, Some(qos))
-            .map_err(|e| format!("create reader: {e:?}"))?;
+        // rustdds hands a new reader to its event loop through a bounded channel: made in a
+        // burst (a launch's 200 robot topics), a creation can find it full; it is retried
+        // while the loop catches up (seen here: "sending on a full channel").
+        let mut attempts = 0;
+        let reader: RawReader = loop {
+            match self
+                .subscriber
+                .create_simple_datareader_no_key::<RawSample, RawAdapter>(&topic, Some(qos.clone()))
+            {
+                Ok(r) => break r,
+                Err(e) if attempts < 500 => {
+                    attempts += 1;
+                    let _ = e;
+                    std::thread::sleep(Duration::from_millis(10));
+                }
+                Err(e) => return Err(format!("create reader (after {attempts} tries): {e:?}")),
+            }
+        };
         // History unknown for a discovered writer (rmw says so too): rosbag2's UNKNOWN, 3.
         let mut offered = QosProfile::new(reliable, transient_local, 0);
         offered.history = 3;
