@@ -103,6 +103,14 @@ definitions! {
         "RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf";
     "rcl_interfaces" / "Log" from "../../definitions/rcl_interfaces/Log.msg",
         "RIHS01_e28ce254ca8abc06abf92773b74602cdbf116ed34fbaf294fb9f81da9f318eac";
+    "rcl_interfaces" / "ParameterEvent"
+        from "../../definitions/rcl_interfaces/ParameterEvent.msg",
+        "RIHS01_043e627780fcad87a22d225bc2a037361dba713fca6a6b9f4b869a5aa0393204";
+    "rcl_interfaces" / "Parameter" from "../../definitions/rcl_interfaces/Parameter.msg",
+        "RIHS01_ddfe6442cffc462317adb5c92536a7b6dd55858c5c3e1e328165a6b73c2831af";
+    "rcl_interfaces" / "ParameterValue"
+        from "../../definitions/rcl_interfaces/ParameterValue.msg",
+        "RIHS01_115fc089a387e23c7ecd3525c9189c379109119d6ab82e8dfbde0fdf6a7f9b68";
     "epuck_interfaces" / "NeighbourReading" from "../../msg/NeighbourReading.msg",
         "RIHS01_e99b2ecd6c2e1b8d13866c798aa20110dbd2df4dae9dc1340021d08c28057d15";
     "epuck_interfaces" / "Observation" from "../../msg/Observation.msg",
