@@ -9,6 +9,7 @@
 //! - [`analysis`]: tables, statistics (ANOVA, t-tests), figures and `REPORT.md` from a
 //!   grid's runs;
 //! - [`study`]: studies of the model (the fitness landscape of fixed parameters);
+//! - [`render`]: animations of an evaluation, from a bag or replayed in process;
 //! - [`bench`]: the evaluation benchmark (`swarm bench`);
 //! - [`cli`]: the `swarm` command line.
 
@@ -17,6 +18,7 @@ pub mod bench;
 pub mod cli;
 pub mod experiment;
 pub mod launch;
+pub mod render;
 pub mod reproduction;
 pub mod study;
 pub use epuck_interfaces::seeds;

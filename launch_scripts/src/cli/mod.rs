@@ -1,6 +1,6 @@
 //! The `swarm` command line. Thin: parse flags, build a configuration, call the driver,
 //! show progress, write files. One module per command: [`adapt`], [`evaluate`],
-//! [`landscape`], [`sensitivity`], [`launch`] (also `robot`), [`reproduce`] (also `aggregate`); `bench` is
+//! [`landscape`], [`sensitivity`], [`launch`] (also `robot`), [`reproduce`] (also `aggregate`), [`render`]; `bench` is
 //! [`crate::bench`].
 
 use anyhow::Result;
@@ -10,6 +10,7 @@ pub mod adapt;
 pub mod evaluate;
 pub mod landscape;
 pub mod launch;
+pub mod render;
 pub mod reproduce;
 pub mod sensitivity;
 
@@ -57,6 +58,9 @@ enum Command {
     /// a PSO adapter node per robot (lockstep), writing the same iterations.csv as `adapt`
     /// plus launch.json (real-time factor, connection time, node counters).
     Launch(LaunchArgs),
+    /// An animated GIF (and PNG frames) of one evaluation: replayed in process from the
+    /// configuration and seed (--iteration, --evaluation), or from a recorded bag (--bag).
+    Render(render::RenderArgs),
     /// One robot's search and adapter nodes in a process of their own (started by
     /// `launch --processes per-robot`; runs until SIGINT or SIGTERM).
     #[command(hide = true)]
@@ -80,5 +84,6 @@ pub fn main() -> Result<()> {
         Command::Aggregate(args) => reproduce::aggregate_cmd(&args),
         Command::Launch(args) => launch::launch(&args),
         Command::Robot(args) => launch::robot(&args),
+        Command::Render(args) => render::render(&args),
     }
 }

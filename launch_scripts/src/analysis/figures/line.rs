@@ -97,6 +97,15 @@ pub(super) fn format_split(x0: f64) -> String {
 }
 
 pub(super) fn plan_line_chart<'a>(chart: &'a LineChart<'a>) -> Result<LinePlan<'a>, PlotError> {
+    plan_line_chart_in(chart, 1)
+}
+
+/// [`plan_line_chart`] for a chart that gets `1 / columns` of the figure's width (one of
+/// a row of charts), so that its legend is placed for the space it has.
+pub(super) fn plan_line_chart_in<'a>(
+    chart: &'a LineChart<'a>,
+    columns: u32,
+) -> Result<LinePlan<'a>, PlotError> {
     let cleaned: Vec<Vec<Pt>> = chart
         .series
         .iter()
@@ -138,7 +147,7 @@ pub(super) fn plan_line_chart<'a>(chart: &'a LineChart<'a>) -> Result<LinePlan<'
     } else {
         TITLE_HEIGHT_ESTIMATE
     };
-    let plot_w = (WIDTH / n_panels).saturating_sub(2 * MARGIN + Y_LABEL_AREA);
+    let plot_w = (WIDTH / (n_panels * columns.max(1))).saturating_sub(2 * MARGIN + Y_LABEL_AREA);
     let caption_h = if n_panels > 1 {
         CAPTION_HEIGHT_ESTIMATE
     } else {
@@ -203,6 +212,59 @@ impl Figure for LinePlan<'_> {
         let areas = body.split_evenly((1, self.panels.len().max(1)));
         for (area, panel) in areas.iter().zip(&self.panels) {
             draw_line_panel(area, self.chart, panel)?;
+        }
+        Ok(())
+    }
+}
+
+/// Charts side by side under one title, each with its own caption, axes and legend (a
+/// run's individual and group fitness, whose scales differ).
+#[derive(Debug, Clone)]
+pub(super) struct LineRowPlan<'a> {
+    pub(super) title: &'a str,
+    pub(super) charts: Vec<LinePlan<'a>>,
+}
+
+pub(super) fn plan_line_row<'a>(
+    title: &'a str,
+    charts: &'a [LineChart<'a>],
+) -> Result<LineRowPlan<'a>, PlotError> {
+    if charts.is_empty() {
+        return Err(PlotError::InvalidInput(
+            "a row of charts needs a chart".into(),
+        ));
+    }
+    let columns = charts.len() as u32;
+    Ok(LineRowPlan {
+        title,
+        charts: charts
+            .iter()
+            .map(|c| plan_line_chart_in(c, columns))
+            .collect::<Result<_, _>>()?,
+    })
+}
+
+impl Figure for LineRowPlan<'_> {
+    fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DynError>
+    where
+        DB::ErrorType: 'static,
+    {
+        let body = if self.title.is_empty() {
+            root.clone()
+        } else {
+            root.titled(self.title, text_style(TITLE_FONT))?
+        };
+        let columns = body.split_evenly((1, self.charts.len().max(1)));
+        for (column, plan) in columns.iter().zip(&self.charts) {
+            let area = if plan.chart.title.is_empty() {
+                column.clone()
+            } else {
+                column.titled(plan.chart.title, text_style(CAPTION_FONT))?
+            };
+            let panels = area.split_evenly((1, plan.panels.len().max(1)));
+            for (a, panel) in panels.iter().zip(&plan.panels) {
+                draw_line_panel(a, plan.chart, panel)?;
+            }
         }
         Ok(())
     }

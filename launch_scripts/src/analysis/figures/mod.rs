@@ -124,6 +124,14 @@ pub fn line_chart(stem: &Path, chart: &LineChart) -> Result<(), PlotError> {
     write_figure(stem, &plan)
 }
 
+/// Draws line charts side by side under one `title` (each chart's title is its caption)
+/// to `<stem>.png` and `<stem>.svg`.
+pub fn line_chart_row(stem: &Path, title: &str, charts: &[LineChart]) -> Result<(), PlotError> {
+    ensure_font()?;
+    let plan = plan_line_row(title, charts)?;
+    write_figure(stem, &plan)
+}
+
 /// Draws a grouped bar chart with error bars to `<stem>.png` and `<stem>.svg`.
 pub fn bar_chart(stem: &Path, chart: &BarChart) -> Result<(), PlotError> {
     ensure_font()?;
