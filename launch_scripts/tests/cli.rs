@@ -37,6 +37,15 @@ fn small_run(out: &Path, seed: &str, extra: &[&str]) -> String {
     std::fs::read_to_string(out.join("iterations.csv")).unwrap()
 }
 
+/// `path` is a PNG of `size` pixels.
+fn assert_png(path: &Path, size: (u32, u32)) {
+    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let decoder = png::Decoder::new(std::io::BufReader::new(file));
+    let reader = decoder.read_info().expect("a PNG");
+    let info = reader.info();
+    assert_eq!((info.width, info.height), size, "{}", path.display());
+}
+
 #[test]
 fn adapt_writes_csv_summary_and_config() {
     let dir = tempfile::tempdir().unwrap();
@@ -59,6 +68,8 @@ fn adapt_writes_csv_summary_and_config() {
         );
     }
     assert_eq!(lines.count(), 3);
+    assert_png(&out.join("fitness.png"), (1000, 650));
+    assert!(out.join("fitness.svg").is_file());
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["complete"], true);
@@ -812,4 +823,123 @@ fn reproduce_logs_plain_progress_lines_when_stderr_is_not_a_terminal() {
     );
     assert!(lines[1].contains("evaluations/s, ETA 0:00:00"), "{err}");
     assert!(!err.contains('\r'), "no bar drawn: {err:?}");
+}
+
+/// `swarm render` replays a small run and writes a GIF and its PNG frames: frames of the
+/// chosen evaluation (10 s, 156 steps, every 8th: 20 frames), decoded back; bad flags are
+/// clear errors that name the flag.
+#[test]
+fn render_writes_a_gif_and_png_frames_and_refuses_bad_flags() {
+    let dir = tempfile::tempdir().unwrap();
+    let gif = dir.path().join("eval.gif");
+    let frames = dir.path().join("frames");
+    let run = [
+        "--robots",
+        "12",
+        "--iterations",
+        "2",
+        "--evaluation-s",
+        "10",
+        "--seed",
+        "3",
+    ];
+    let mut args = vec![
+        "render",
+        "--iteration",
+        "1",
+        "--evaluation",
+        "1",
+        "--size",
+        "260",
+    ];
+    args.extend_from_slice(&run);
+    let mut with_out = args.clone();
+    with_out.extend_from_slice(&[
+        "--quiet",
+        "--out",
+        gif.to_str().unwrap(),
+        "--frames-dir",
+        frames.to_str().unwrap(),
+    ]);
+    let o = swarm(&with_out);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(stdout.contains("20 frames"), "{stdout}");
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::RGBA);
+    let mut decoder = options
+        .read_info(std::fs::File::open(&gif).unwrap())
+        .unwrap();
+    let size = (u32::from(decoder.width()), u32::from(decoder.height()));
+    assert_eq!(size.0, 260);
+    let mut count = 0;
+    while decoder.read_next_frame().unwrap().is_some() {
+        count += 1;
+    }
+    assert_eq!(count, 20);
+    let mut pngs: Vec<_> = std::fs::read_dir(&frames)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    pngs.sort();
+    assert_eq!(pngs.len(), 20);
+    assert!(pngs[0].ends_with("frame-00000.png"));
+    assert_png(&pngs[19], size);
+    // The same again is refused without --force, and identical with it.
+    let before = std::fs::read(&gif).unwrap();
+    let o = swarm(&with_out);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
+    with_out.push("--force");
+    assert!(swarm(&with_out).status.success());
+    assert_eq!(std::fs::read(&gif).unwrap(), before, "same seed, same GIF");
+
+    let out = dir.path().join("bad.gif");
+    let out = out.to_str().unwrap();
+    for (extra, needle) in [
+        (vec!["--fps", "0", "--out", out], "--fps"),
+        (vec!["--size", "50", "--out", out], "--size"),
+        (vec!["--every-steps", "0", "--out", out], "--every-steps"),
+        (vec!["--trail-s", "NaN", "--out", out], "--trail-s"),
+        (
+            vec!["--iteration", "2", "--out", out],
+            "--iteration 2 is beyond the run",
+        ),
+        (vec!["--evaluation", "2", "--out", out], "--evaluation"),
+        (vec!["--out", "x.png"], "--out must name a .gif file"),
+        (vec![], "nothing to write"),
+        (
+            vec!["--size", "2000", "--every-steps", "1", "--out", out],
+            "more than the",
+        ),
+    ] {
+        let mut a = vec!["render"];
+        // The run's flags, but not --iteration/--evaluation twice.
+        a.extend_from_slice(&run);
+        a.extend_from_slice(&extra);
+        let o = swarm(&a);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{a:?}");
+        assert!(err.contains(needle), "{a:?}: {err}");
+        assert!(!err.contains("panicked"), "{a:?}: {err}");
+        assert!(!Path::new(out).exists(), "{a:?} wrote {out}");
+    }
+    let o = swarm(&["render", "--bag", "/no/such/bag", "--out", out]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("/no/such/bag"), "{err}");
+    let o = swarm(&[
+        "render",
+        "--bag",
+        "/no/such/bag",
+        "--seed",
+        "3",
+        "--out",
+        out,
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--seed") && err.contains("--bag"), "{err}");
 }

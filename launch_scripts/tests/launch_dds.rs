@@ -66,6 +66,17 @@ fn a_dds_run_equals_the_in_process_run() {
     assert_eq!(rl.len(), 3, "in-process rows");
     let r = report(&dds);
     assert_eq!(r["completed_iterations"], 3);
+    // Both commands draw the run's fitness beside iterations.csv.
+    for dir in [&dds, &local] {
+        let png = std::fs::File::open(dir.join("fitness.png")).expect("fitness.png");
+        let info = png::Decoder::new(std::io::BufReader::new(png))
+            .read_info()
+            .expect("fitness.png is a PNG")
+            .info()
+            .clone();
+        assert_eq!((info.width, info.height), (1000, 650));
+        assert!(dir.join("fitness.svg").is_file());
+    }
     let sim = &r["simulator"];
     let nodes = &r["nodes_total"];
     let clean = sim["timed_out_steps"] == 0

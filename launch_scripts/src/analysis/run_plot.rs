@@ -10,8 +10,13 @@ use anyhow::{Context, Result};
 use super::figures::{LineChart, Series, line_chart_row};
 use crate::experiment::{ExperimentConfig, IterationRow, RunRecorder};
 
-/// The figure's file stem in the run directory: `fitness.png` and `fitness.svg`.
-pub const FITNESS_STEM: &str = "fitness";
+/// The figure's file stem in the run directory: [`RunRecorder::FITNESS_PNG`] and
+/// [`RunRecorder::FITNESS_SVG`] without their extension.
+fn fitness_stem(dir: &Path) -> PathBuf {
+    let stem = RunRecorder::FITNESS_PNG.trim_end_matches(".png");
+    debug_assert_eq!(format!("{stem}.svg"), RunRecorder::FITNESS_SVG);
+    dir.join(stem)
+}
 
 /// The rows of `dir/iterations.csv`.
 pub fn read_iterations(dir: &Path) -> Result<Vec<IterationRow>> {
@@ -75,8 +80,8 @@ pub fn write_fitness_plot(dir: &Path, config: &ExperimentConfig) -> Result<PathB
             split_at: None,
         },
     ];
-    let stem = dir.join(FITNESS_STEM);
-    line_chart_row(&stem, &title, &charts)
-        .with_context(|| format!("drawing {}.png", stem.display()))?;
-    Ok(dir.join(format!("{FITNESS_STEM}.png")))
+    let png = dir.join(RunRecorder::FITNESS_PNG);
+    line_chart_row(&fitness_stem(dir), &title, &charts)
+        .with_context(|| format!("drawing {}", png.display()))?;
+    Ok(png)
 }

@@ -110,6 +110,7 @@ pub fn adapt(args: &AdaptArgs) -> Result<()> {
         last_row = Some(row);
     }
     bar.finish_and_clear();
+    crate::analysis::run_plot::write_fitness_plot(recorder.dir(), &config)?;
     let sim_s = adaptation.world().time_s();
     let wall_s = started.elapsed().as_secs_f64();
     if let Some(row) = last_row {

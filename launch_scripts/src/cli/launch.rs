@@ -116,6 +116,9 @@ pub fn launch(args: &LaunchArgs) -> Result<()> {
         },
     };
     let r = crate::launch::run(&config, &options)?;
+    if r.completed_iterations > 0 {
+        crate::analysis::run_plot::write_fitness_plot(&out, &config)?;
+    }
     println!(
         "{} of {} iterations of {} robots over DDS ({} nodes, {:?}) in {:.1} s wall; all \
          connected after {}; {:.1}x real time while stepping; results in {}",

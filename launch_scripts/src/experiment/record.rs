@@ -167,16 +167,21 @@ impl RunRecorder {
     pub const ITERATIONS_CSV: &'static str = "iterations.csv";
     pub const SUMMARY_JSON: &'static str = "summary.json";
     pub const CONFIG_TOML: &'static str = "config.toml";
+    /// The run's fitness over its iterations ([`crate::analysis::run_plot`]).
+    pub const FITNESS_PNG: &'static str = "fitness.png";
+    pub const FITNESS_SVG: &'static str = "fitness.svg";
 
-    /// What a run leaves in its directory (`swarm adapt`'s files and `swarm launch`'s
-    /// `launch.json` and `logs/`): removed before a run is overwritten, so no file of the
+    /// What a run leaves in its directory (`swarm adapt`'s files, the fitness plot, and
+    /// `swarm launch`'s `launch.json` and `logs/`): removed before a run is overwritten, so no file of the
     /// old run survives beside the new one. Nothing else in the directory is touched.
-    pub const RUN_FILES: [&'static str; 5] = [
+    pub const RUN_FILES: [&'static str; 7] = [
         Self::ITERATIONS_CSV,
         Self::SUMMARY_JSON,
         Self::CONFIG_TOML,
         "launch.json",
         "logs",
+        Self::FITNESS_PNG,
+        Self::FITNESS_SVG,
     ];
 
     /// Create `dir` (and parents) and start a run there. Refuses a directory that already
