@@ -32,6 +32,8 @@ const MARGIN_PX: u32 = 6;
 /// Bands of the heat map (besides white): few, so the field reads as faint contours and
 /// needs few palette colours.
 const HEAT_LEVELS: usize = 6;
+/// Shortest segment of a drawn trail, px.
+const TRAIL_STEP_PX: i32 = 3;
 /// Opacity of the heat map's strongest band over white.
 const HEAT_MAX_ALPHA: f64 = 0.38;
 
@@ -344,7 +346,7 @@ where
     // Trails first, under everything.
     for robot in scene.robots.iter().flatten() {
         if robot.trail.len() >= 2 {
-            let points: Vec<(i32, i32)> = robot.trail.iter().map(|&(x, y)| at(x, y)).collect();
+            let points = trail_points(robot.trail.iter().map(|&(x, y)| at(x, y)));
             arena.draw(&PathElement::new(points, TRAIL.stroke_width(1)))?;
         }
     }
@@ -393,6 +395,30 @@ where
         WALL.stroke_width(2),
     ))?;
     draw_caption(root, layout, scene)
+}
+
+/// A trail's pixels thinned to points at least [`TRAIL_STEP_PX`] apart (and its last):
+/// a robot moves about a pixel per control step, and a polyline of one-pixel segments
+/// comes out dotted.
+fn trail_points(points: impl Iterator<Item = (i32, i32)>) -> Vec<(i32, i32)> {
+    let mut out: Vec<(i32, i32)> = Vec::new();
+    let mut last = None;
+    for p in points {
+        last = Some(p);
+        let far = out.last().is_none_or(|q| {
+            let (dx, dy) = (p.0 - q.0, p.1 - q.1);
+            dx * dx + dy * dy >= TRAIL_STEP_PX * TRAIL_STEP_PX
+        });
+        if far {
+            out.push(p);
+        }
+    }
+    if let Some(p) = last
+        && out.last() != Some(&p)
+    {
+        out.push(p);
+    }
+    out
 }
 
 /// The strip under the arena: where the frame stands, then the legend.

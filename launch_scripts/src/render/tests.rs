@@ -574,3 +574,19 @@ fn bags_missing_what_is_needed_or_holding_nan_are_clear_errors() {
         "{text}"
     );
 }
+
+/// Not a test: writes the bag that BENCHMARKS.md renders (the default run's first
+/// iteration, 50 robots, 2 × 120 s, with search_activity) to `$RENDER_BENCH_BAG`:
+/// `RENDER_BENCH_BAG=/tmp/bench-bag cargo test --release -p launch_scripts --lib
+/// render::tests::write_the_benchmark_bag -- --ignored`.
+#[test]
+#[ignore = "writes a 120-s bag for the benchmark; run by hand"]
+fn write_the_benchmark_bag() {
+    let dir =
+        std::env::var_os("RENDER_BENCH_BAG").expect("set RENDER_BENCH_BAG to a new directory");
+    let config = ExperimentConfig {
+        iterations: 1,
+        ..ExperimentConfig::default()
+    };
+    record(Path::new(&dir), &config, true, true);
+}
