@@ -95,7 +95,8 @@ impl Layout {
         let font_px = (width_px / 38).max(11);
         // Two lines of text and their spacing.
         let caption_px = font_px * 4;
-        let height_px = (2 * MARGIN_PX + arena_px + caption_px).min(MAX_SIZE_PX * 2);
+        // At most 4 × MAX_SIZE_PX plus the caption: within a GIF's 16-bit sides.
+        let height_px = 2 * MARGIN_PX + arena_px + caption_px;
         Ok(Self {
             width_px,
             height_px,
@@ -580,5 +581,13 @@ mod tests {
         ));
         stage.arena_width_m = 100.0;
         assert!(Layout::new(400, &stage).is_err());
+        // The tallest arena allowed is drawn whole, caption included.
+        stage.arena_width_m = 1.0;
+        let layout = Layout::new(MIN_SIZE_PX, &stage).unwrap();
+        assert!(layout.height_px > 4 * (MIN_SIZE_PX - 2 * MARGIN_PX));
+        let mut s = scene();
+        s.stage = stage;
+        let f = Painter::new(layout).unwrap().draw(&s).unwrap();
+        assert_eq!(f.rgb.len(), layout.pixels() * 3);
     }
 }
