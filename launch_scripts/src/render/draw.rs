@@ -339,6 +339,7 @@ where
         (ax0, ay0),
         ((ax1 - ax0).max(1) as u32, (ay1 - ay0).max(1) as u32),
     );
+    let clip = (ax1 - ax0, ay1 - ay0);
     let at = |x_m: f64, y_m: f64| {
         let (x, y) = layout.to_px(x_m, y_m);
         (x - ax0, y - ay0)
@@ -348,7 +349,9 @@ where
     for robot in scene.robots.iter().flatten() {
         if robot.trail.len() >= 2 {
             let points = trail_points(robot.trail.iter().map(|&(x, y)| at(x, y)));
-            arena.draw(&PathElement::new(points, TRAIL.stroke_width(1)))?;
+            for w in points.windows(2) {
+                thin_line(&arena, clip, w[0], w[1], TRAIL)?;
+            }
         }
     }
     // Targets: the disc within which a robot finds them.
@@ -374,7 +377,7 @@ where
         if let Some(other) = followed {
             let from = at(robot.pose.x_m, robot.pose.y_m);
             let to = at(other.pose.x_m, other.pose.y_m);
-            arena.draw(&PathElement::new(vec![from, to], FOLLOW.stroke_width(1)))?;
+            thin_line(&arena, clip, from, to, FOLLOW)?;
         }
     }
     // Robots, with their heading.
@@ -396,6 +399,43 @@ where
         WALL.stroke_width(2),
     ))?;
     draw_caption(root, layout, scene)
+}
+
+/// A one-pixel line from `from` to `to` in `colour`, pixels outside `0..clip` left alone
+/// (Bresenham). Not plotters' one-pixel line: it anti-aliases, which leaves gaps in
+/// short shallow segments and blends that the GIF palette does not hold.
+fn thin_line<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    clip: (i32, i32),
+    from: (i32, i32),
+    to: (i32, i32),
+    colour: RGBColor,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let (mut x, mut y) = from;
+    let (dx, dy) = ((to.0 - x).abs(), -(to.1 - y).abs());
+    let (sx, sy) = ((to.0 - x).signum(), (to.1 - y).signum());
+    let mut err = dx + dy;
+    // Coordinates are clamped to ±10⁵ px (`clamp_px`), so this ends within 2·10⁵ steps.
+    loop {
+        if (0..clip.0).contains(&x) && (0..clip.1).contains(&y) {
+            area.draw_pixel((x, y), &colour)?;
+        }
+        if (x, y) == to {
+            return Ok(());
+        }
+        let e2 = 2 * err;
+        if e2 >= dy {
+            err += dy;
+            x += sx;
+        }
+        if e2 <= dx {
+            err += dx;
+            y += sy;
+        }
+    }
 }
 
 /// A trail's pixels thinned to points at least [`TRAIL_STEP_PX`] apart (and its last):

@@ -578,7 +578,8 @@ fn bags_missing_what_is_needed_or_holding_nan_are_clear_errors() {
 /// Not a test: writes the bag that BENCHMARKS.md renders (the default run's first
 /// iteration, 50 robots, 2 × 120 s, with search_activity) to `$RENDER_BENCH_BAG`:
 /// `RENDER_BENCH_BAG=/tmp/bench-bag cargo test --release -p launch_scripts --lib
-/// render::tests::write_the_benchmark_bag -- --ignored`.
+/// render::tests::write_the_benchmark_bag -- --ignored`. With `RENDER_BENCH_BAG_PLAIN=1`
+/// the bag has neither search_activity nor the configuration (to look at that case).
 #[test]
 #[ignore = "writes a 120-s bag for the benchmark; run by hand"]
 fn write_the_benchmark_bag() {
@@ -588,5 +589,6 @@ fn write_the_benchmark_bag() {
         iterations: 1,
         ..ExperimentConfig::default()
     };
-    record(Path::new(&dir), &config, true, true);
+    let full = std::env::var_os("RENDER_BENCH_BAG_PLAIN").is_none();
+    record(Path::new(&dir), &config, full, full);
 }
