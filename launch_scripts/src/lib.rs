@@ -10,6 +10,7 @@
 //! - [`analysis`]: tables, statistics (ANOVA, t-tests), figures and `REPORT.md` from a
 //!   grid's runs;
 //! - [`study`]: studies of the model (the fitness landscape of fixed parameters);
+//! - [`render`]: animations of an evaluation, from a bag or replayed in process;
 //! - [`bench`]: the evaluation benchmark (`swarm bench`);
 //! - [`cli`]: the `swarm` command line.
 
@@ -19,6 +20,7 @@ pub mod cli;
 pub mod experiment;
 pub mod launch;
 pub mod recording;
+pub mod render;
 pub mod reproduction;
 pub mod study;
 pub use epuck_interfaces::seeds;

@@ -196,6 +196,7 @@ pub fn adapt(command: &AdaptCommand) -> Result<()> {
     }
     bar.finish_and_clear();
     finish_recording(&mut adaptation)?;
+    crate::analysis::run_plot::write_fitness_plot(recorder.dir(), &config)?;
     let sim_s = adaptation.world().time_s();
     let wall_s = started.elapsed().as_secs_f64();
     if let Some(row) = last_row {

@@ -1,6 +1,6 @@
 //! The `swarm` command line. Thin: parse flags, build a configuration, call the driver,
 //! show progress, write files. One module per command: [`adapt`], [`evaluate`],
-//! [`landscape`], [`sensitivity`], [`launch`] (also `robot`), [`reproduce`] (also `aggregate`); `bench` is
+//! [`landscape`], [`sensitivity`], [`launch`] (also `robot`), [`reproduce`] (also `aggregate`), [`render`]; `bench` is
 //! [`crate::bench`].
 
 use anyhow::Result;
@@ -11,6 +11,7 @@ pub mod evaluate;
 pub mod landscape;
 pub mod launch;
 pub mod record;
+pub mod render;
 pub mod replay;
 pub mod reproduce;
 pub mod sensitivity;
@@ -64,6 +65,9 @@ enum Command {
     /// Publish a bag back onto DDS with /clock (as `ros2 bag play --clock`), as fast as
     /// readers keep up or at --rate, so RViz, Foxglove or rclpy see a recorded run live.
     Replay(replay::ReplayArgs),
+    /// An animated GIF (and PNG frames) of one evaluation: replayed in process from the
+    /// configuration and seed (--iteration, --evaluation), or from a recorded bag (--bag).
+    Render(render::RenderArgs),
     /// One robot's search and adapter nodes in a process of their own (started by
     /// `launch --processes per-robot`; runs until SIGINT or SIGTERM).
     #[command(hide = true)]
@@ -89,5 +93,6 @@ pub fn main() -> Result<()> {
         Command::Robot(args) => launch::robot(&args),
         Command::Record(args) => record::record(&args),
         Command::Replay(args) => replay::replay(&args),
+        Command::Render(args) => render::render(&args),
     }
 }
