@@ -223,8 +223,11 @@ pub fn security_enclave(
 }
 
 /// A DDS participant on `domain_id`, secured when ROS 2's security variables say so
-/// ([`security_enclave`]). Every participant of our nodes and of the launcher is made here.
+/// ([`security_enclave`]) and looking for peers as far as ROS 2's discovery variables say
+/// ([`crate::discovery`]; a value rustdds cannot honour is an error naming it, and rcl's
+/// notes are printed). Every participant of our nodes and of the launcher is made here.
 pub fn new_context(domain_id: u16) -> Result<ros2_client::Context, DdsError> {
+    use ros2_client::dds::rustdds::DomainParticipantBuilder;
     let var = |name| std::env::var(name).ok();
     let enclave = security_enclave(
         var("ROS_SECURITY_ENABLE").as_deref(),
@@ -232,12 +235,26 @@ pub fn new_context(domain_id: u16) -> Result<ros2_client::Context, DdsError> {
         var("ROS_SECURITY_ENCLAVE_OVERRIDE").as_deref(),
     )
     .map_err(DdsError::Dds)?;
+    let discovery = crate::discovery::from_environment().map_err(DdsError::Dds)?;
+    for note in &discovery.notes {
+        eprintln!("[dds] {note}");
+    }
     #[allow(unused_mut)]
-    let mut options = ros2_client::ContextOptions::new().domain_id(domain_id);
+    let mut builder = DomainParticipantBuilder::new(domain_id);
+    if discovery.range == crate::discovery::Range::Localhost {
+        builder =
+            builder.with_only_networks([std::net::IpAddr::from(std::net::Ipv4Addr::LOCALHOST)]);
+    }
     if let Some(dir) = enclave {
         #[cfg(feature = "security")]
         {
-            options = options.enable_security(dir, String::new());
+            // What ros2-client's `ContextOptions::enable_security` does.
+            builder = builder.builtin_security(
+                ros2_client::dds::rustdds::DomainParticipantSecurityConfigFiles::with_ros_default_names(
+                    dir,
+                    String::new(),
+                ),
+            );
         }
         #[cfg(not(feature = "security"))]
         {
@@ -248,7 +265,9 @@ pub fn new_context(domain_id: u16) -> Result<ros2_client::Context, DdsError> {
             )));
         }
     }
-    ros2_client::Context::with_options(options).map_err(dds("create DDS participant"))
+    let participant = builder.build().map_err(dds("create DDS participant"))?;
+    ros2_client::Context::from_domain_participant(participant)
+        .map_err(dds("create DDS participant"))
 }
 
 /// The shared end of a node binary's `main`, once its settings are resolved: a DDS

@@ -19,6 +19,8 @@
 pub mod config;
 #[cfg(feature = "ros")]
 pub mod dds;
+#[cfg(feature = "ros")]
+pub mod discovery;
 pub mod msg;
 pub mod naming;
 pub mod paper;
