@@ -119,7 +119,8 @@ pub fn subscription<M: RosMessageType + DeserializeOwned + 'static>(
         .map_err(dds("create subscription"))
 }
 
-/// Rate-limited warnings: the first `limit` of a kind are printed, the rest only counted.
+/// Rate-limited warnings (a stranger's flood must not flood the log): the first `LIMIT` of
+/// a kind are logged, then every `EVERY`-th with the count so far; all are counted.
 #[derive(Debug, Clone, Default)]
 pub struct WarnCounter {
     pub count: u64,
@@ -127,15 +128,32 @@ pub struct WarnCounter {
 
 impl WarnCounter {
     pub const LIMIT: u64 = 10;
+    pub const EVERY: u64 = 1000;
 
-    pub fn warn(&mut self, who: &str, message: impl FnOnce() -> String) {
+    /// Is the `count`-th warning of a kind logged?
+    pub fn logs(count: u64) -> bool {
+        count <= Self::LIMIT || count.is_multiple_of(Self::EVERY)
+    }
+
+    pub fn warn(&mut self, log: &crate::ros_log::NodeLog, message: impl FnOnce() -> String) {
         self.count += 1;
-        if self.count <= Self::LIMIT {
-            eprintln!("[{who}] warning: {}", message());
-            if self.count == Self::LIMIT {
-                eprintln!("[{who}] (further warnings of this kind are only counted)");
-            }
+        let n = self.count;
+        if !Self::logs(n) {
+            return;
         }
+        log.warn(|| {
+            let m = message();
+            if n == Self::LIMIT {
+                format!(
+                    "{m} (from now on one in {} of this kind is logged)",
+                    Self::EVERY
+                )
+            } else if n > Self::LIMIT {
+                format!("{m} ({n} of this kind so far)")
+            } else {
+                m
+            }
+        });
     }
 }
 

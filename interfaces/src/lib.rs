@@ -13,6 +13,9 @@
 //! - [`naming`]: robot namespaces and `ROS_DOMAIN_ID`, the same for every node.
 //! - `ros_args` (feature `ros`): the `--ros-args` a ROS 2 launcher appends, and parameter
 //!   YAML files.
+//! - `ros_params` (feature `ros`): every node's settings as ROS parameters with descriptors,
+//!   and the rcl_interfaces parameter services that serve them.
+//! - `ros_log` (feature `ros`): console and `/rosout` logging at rcl's `--log-level`.
 //! - [`seeds`]: how every random stream of a run is derived from its master seed, so the
 //!   in-process run and the ROS 2 nodes (each deriving its own streams) draw the same numbers.
 
@@ -27,4 +30,8 @@ pub mod paper;
 pub mod robot;
 #[cfg(feature = "ros")]
 pub mod ros_args;
+#[cfg(feature = "ros")]
+pub mod ros_log;
+#[cfg(feature = "ros")]
+pub mod ros_params;
 pub mod seeds;

@@ -1,8 +1,10 @@
 //! The ROS 2 command-line arguments a launcher appends (`--ros-args ... [--]`), so that our
 //! node binaries run under `ros2 launch` and `ros2 run`: `-r __ns:=NS`, `-r __node:=NAME`,
-//! `-p NAME:=VALUE` and `--params-file FILE` (ROS parameter YAML) are understood;
-//! `--log-level` and `-e/--enclave` are accepted and ignored; anything else (topic remaps
-//! among them) is a clear error rather than silently different behaviour.
+//! `-p NAME:=VALUE` and `--params-file FILE` (ROS parameter YAML) are understood, and so
+//! are rcl's logging arguments (`--log-level [LOGGER:=]LEVEL`, `--enable-rosout-logs`,
+//! `--disable-rosout-logs`, `--enable-stdout-logs`, `--disable-stdout-logs`: [`LogArgs`],
+//! applied by [`crate::ros_log`]); `-e/--enclave` is accepted and ignored; anything else
+//! (topic remaps among them) is a clear error rather than silently different behaviour.
 
 use std::collections::BTreeMap;
 use std::ffi::OsString;
@@ -53,6 +55,71 @@ pub struct RosArgs {
     /// `-p` parameters, in order (later ones win).
     pub params: Vec<(String, ParamValue)>,
     pub params_files: Vec<PathBuf>,
+    /// What the logging arguments said.
+    pub log: LogArgs,
+}
+
+/// What `--ros-args` sets for every node besides its own parameters: its logging, and the
+/// `use_sim_time` it was given (declared as a read-only parameter; it changes nothing, our
+/// nodes run on the stamps of what they read). Part of every node's settings, so
+/// `swarm launch` hands its own `--log-level` to the nodes it runs.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct RosOptions {
+    pub log: crate::ros_log::LogSettings,
+    pub use_sim_time: bool,
+}
+
+/// rcl's logging arguments: the severity levels (`--log-level`) and where records go.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LogArgs {
+    /// `--log-level` values in order, each `(logger, level)`; `logger` is `None` for the
+    /// default level (`--log-level warn`), `Some` for `--log-level epuck_0.epuck_search:=debug`.
+    pub levels: Vec<(Option<String>, crate::ros_log::Severity)>,
+    /// Records go to `/rosout` (`--disable-rosout-logs` turns it off; default on, as in rcl).
+    pub rosout: bool,
+    /// Records go to the console, stderr (`--disable-stdout-logs`: rcl's name, though its
+    /// console output is stderr too).
+    pub console: bool,
+}
+
+impl Default for LogArgs {
+    fn default() -> Self {
+        Self {
+            levels: Vec::new(),
+            rosout: true,
+            console: true,
+        }
+    }
+}
+
+impl LogArgs {
+    /// One `--log-level` value as rcl reads it: `LEVEL` or `LOGGER:=LEVEL`, the level
+    /// case-insensitive (`debug`, `info`, `warn`, `error`, `fatal`, `unset`). An unknown
+    /// level is an error that names it.
+    pub fn parse_level(text: &str) -> Result<(Option<String>, crate::ros_log::Severity), String> {
+        let (logger, level) = match text.split_once(":=") {
+            Some((logger, level)) => {
+                let ok = !logger.is_empty()
+                    && logger.split('.').all(|p| {
+                        !p.is_empty() && p.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+                    });
+                if !ok {
+                    return Err(format!(
+                        "--log-level {text:?}: {logger:?} is not a logger name (e.g. epuck_0.epuck_search)"
+                    ));
+                }
+                (Some(logger.to_string()), level)
+            }
+            None => (None, text),
+        };
+        let level = crate::ros_log::Severity::from_name(level).ok_or_else(|| {
+            format!(
+                "--log-level: unknown level {level:?} (one of {})",
+                crate::ros_log::Severity::NAMES.join(", ")
+            )
+        })?;
+        Ok((logger, level))
+    }
 }
 
 /// Split `argv` into our own arguments and the ROS ones.
@@ -104,7 +171,15 @@ pub fn split(argv: impl IntoIterator<Item = OsString>) -> Result<(Vec<OsString>,
                     .push((name.to_string(), ParamValue::parse(value)));
             }
             "--params-file" => ros.params_files.push(next_value(&mut it, &a)?.into()),
-            "--log-level" | "-e" | "--enclave" => {
+            "--log-level" => {
+                let v = next_value(&mut it, &a)?;
+                ros.log.levels.push(LogArgs::parse_level(&v)?);
+            }
+            "--enable-rosout-logs" => ros.log.rosout = true,
+            "--disable-rosout-logs" => ros.log.rosout = false,
+            "--enable-stdout-logs" => ros.log.console = true,
+            "--disable-stdout-logs" => ros.log.console = false,
+            "-e" | "--enclave" => {
                 next_value(&mut it, &a)?;
             }
             other => return Err(format!("--ros-args: {other:?} is not supported")),
@@ -136,9 +211,31 @@ impl RosArgs {
         }
     }
 
-    /// For a node with no ROS parameters (its settings are flags and the experiment's
-    /// file): refuse any parameter for `namespace`/`node` but `use_sim_time`, which changes
-    /// nothing (our nodes run on the stamps of what they read), rather than ignore it.
+    /// The logging arguments and the `use_sim_time` given for node `namespace`/`node` (a
+    /// bool, or an error naming it).
+    pub fn options(&self, namespace: &str, node: &str) -> Result<RosOptions, String> {
+        let mut use_sim_time = false;
+        for (name, value) in self.parameters(namespace, node)? {
+            if name == "use_sim_time" {
+                use_sim_time = match value {
+                    ParamValue::Bool(b) => b,
+                    other => {
+                        return Err(format!(
+                            "ROS parameter use_sim_time must be true or false, got {other:?}"
+                        ));
+                    }
+                };
+            }
+        }
+        Ok(RosOptions {
+            log: crate::ros_log::LogSettings::from(&self.log),
+            use_sim_time,
+        })
+    }
+
+    /// For a node whose ROS parameters are all read-only (its settings are flags and the
+    /// experiment's file, shown as parameters): refuse any parameter for `namespace`/`node`
+    /// but `use_sim_time` (see [`RosOptions`]), rather than ignore it.
     pub fn refuse_parameters(&self, namespace: &str, node: &str, exe: &str) -> Result<(), String> {
         match self
             .parameters(namespace, node)?
@@ -146,7 +243,8 @@ impl RosArgs {
             .find(|(name, _)| name != "use_sim_time")
         {
             Some((name, _)) => Err(format!(
-                "{exe} has no ROS parameter {name:?}: use its flags or --config"
+                "{exe}: ROS parameter {name:?} cannot be set: this node's parameters are \
+                 read-only and mirror its flags and --config; use those"
             )),
             None => Ok(()),
         }
@@ -243,6 +341,32 @@ mod tests {
             [("step_size_m".into(), ParamValue::Double(0.3))]
         );
         assert_eq!(ros.params_files, [PathBuf::from("/tmp/p.yaml")]);
+        assert_eq!(ros.log.levels, [(None, crate::ros_log::Severity::Info)]);
+        assert!(ros.log.rosout && ros.log.console);
+        let (_, ros) = split(os(&[
+            "n",
+            "--ros-args",
+            "--log-level",
+            "WARN",
+            "--log-level",
+            "epuck_0.epuck_search:=debug",
+            "--disable-rosout-logs",
+            "--disable-stdout-logs",
+        ]))
+        .unwrap();
+        assert_eq!(
+            ros.log.levels,
+            [
+                (None, crate::ros_log::Severity::Warn),
+                (
+                    Some("epuck_0.epuck_search".into()),
+                    crate::ros_log::Severity::Debug
+                )
+            ]
+        );
+        assert!(!ros.log.rosout && !ros.log.console);
+        let e = split(os(&["n", "--ros-args", "--log-level", "chatty"])).unwrap_err();
+        assert!(e.contains("\"chatty\""), "{e}");
         assert!(split(os(&["n", "--ros-args", "-r", "cmd_vel:=x"])).is_err());
         assert!(split(os(&["n", "--ros-args", "-p"])).is_err());
         assert!(split(os(&["n", "--ros-args", "--bogus"])).is_err());

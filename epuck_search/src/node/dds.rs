@@ -1,18 +1,20 @@
 //! The search node's DDS shell: one ros2-client node `<ns>/epuck_search`, its endpoints,
-//! its ROS parameters, and the loop that feeds [`SearchCore`].
+//! its ROS parameters ([`Settings::ros_parameters`], served by
+//! [`epuck_interfaces::ros_params`]), its log, and the loop that feeds [`SearchCore`].
 
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, mpsc};
+use std::rc::Rc;
 
 use epuck_interfaces::dds::{self as shared, DdsError, WarnCounter, dds};
 use epuck_interfaces::msg::epuck::{Observation, SearchParameters};
 use epuck_interfaces::msg::geometry_msgs::Twist;
 use epuck_interfaces::robot::VelocityCommand;
+use epuck_interfaces::ros_log::NodeLog;
+use epuck_interfaces::ros_params::{NodeParameters, ServicesTask};
 use epuck_interfaces::seeds::{Stream, derive};
 use futures::StreamExt;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
-use ros2_client::{Context, Node, NodeName, NodeOptions, ParameterValue, Publisher};
+use ros2_client::{Context, NodeName, NodeOptions, ParameterValue, Publisher};
 use serde::Serialize;
 use tokio::sync::watch;
 
@@ -32,11 +34,10 @@ pub struct Summary {
     pub ros_parameter_changes: u64,
 }
 
-/// The ROS parameter value as a double (`ros2 param set x 1` sends an integer).
+/// The ROS parameter value as a double (the table stores doubles for these four).
 fn as_f64(value: &ParameterValue) -> Option<f64> {
     match value {
         ParameterValue::Double(v) => Some(*v),
-        ParameterValue::Integer(v) => Some(*v as f64),
         _ => None,
     }
 }
@@ -50,58 +51,37 @@ fn with_param(params: SearchParams, name: &str, value: f64) -> SearchParams {
     SearchParams::from_array(a)
 }
 
-/// Checks one parameter value on its own (the set as a whole is checked again on use).
-fn check_param(name: &str, value: &ParameterValue) -> Result<(), String> {
-    if !PARAM_NAMES.contains(&name) {
-        return Ok(());
-    }
-    let v = as_f64(value).ok_or_else(|| format!("{name} must be a double"))?;
-    with_param(SearchParams::default(), name, v)
-        .validate()
-        .map_err(|e| e.to_string())
-}
-
-/// The node, its endpoints and the channel its parameter changes arrive on.
+/// The node, its endpoints, its parameters and its log.
 struct Endpoints {
-    node: Node,
     cmd_vel: Publisher<Twist>,
     observation: ros2_client::Subscription<Observation>,
     assignments: Option<ros2_client::Subscription<SearchParameters>>,
-    changes: mpsc::Receiver<(String, f64)>,
-    /// Set while the node itself writes its parameters (they are not user changes then).
-    reflecting: Arc<AtomicBool>,
+    parameters: Rc<NodeParameters>,
+    /// Serves the parameter services while the node runs.
+    _services: ServicesTask,
+    log: Rc<NodeLog>,
+    /// Last: its endpoints go after everything made from it.
+    _node: ros2_client::Node,
 }
 
 fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsError> {
-    let (tx, changes) = mpsc::channel();
-    let reflecting = Arc::new(AtomicBool::new(false));
-    let mut options = NodeOptions::new()
-        .enable_rosout(false)
-        .start_parameter_services(settings.options.parameter_services);
-    for (name, value) in PARAM_NAMES.iter().zip(settings.options.initial.to_array()) {
-        options = options.declare_parameter(name, ParameterValue::Double(value));
-    }
-    let tx = std::sync::Mutex::new(tx);
-    let echo = Arc::clone(&reflecting);
-    options = options
-        .parameter_validator(Box::new(check_param))
-        .parameter_set_action(Box::new(move |name, value| {
-            if PARAM_NAMES.contains(&name)
-                && !echo.load(Ordering::Relaxed)
-                && let Some(v) = as_f64(value)
-                && let Ok(tx) = tx.lock()
-            {
-                // The receiver lives as long as the node; a failed send means it is gone.
-                let _ = tx.send((name.to_string(), v));
-            }
-            Ok(())
-        }));
+    let who = format!("{}/{NODE_NAME}", settings.namespace);
+    let table = settings.ros_parameters().map_err(DdsError::Node)?;
     let mut node = context
         .new_node(
             NodeName::new(&settings.namespace, NODE_NAME).map_err(dds("node name"))?,
-            options,
+            NodeOptions::new()
+                .enable_rosout(false)
+                .start_parameter_services(false),
         )
         .map_err(dds("create node"))?;
+    let log = Rc::new(NodeLog::new(&mut node, &who, &settings.options.ros.log)?);
+    let (parameters, services) = NodeParameters::start(
+        &mut node,
+        table,
+        settings.options.parameter_services,
+        Rc::clone(&log),
+    )?;
     let ns = &settings.namespace;
     let qos = shared::reliable(10);
     Ok(Endpoints {
@@ -121,33 +101,22 @@ fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsErr
             )?),
             ParameterSource::Fixed => None,
         },
-        node,
-        changes,
-        reflecting,
+        parameters,
+        _services: services,
+        log,
+        _node: node,
     })
 }
 
 /// Run the node in `context` until `stop` turns true (or its value's sender is dropped).
-/// Needs a tokio `LocalSet` (the node's spinner is spawned on it).
+/// Needs a tokio `LocalSet` (the parameter services run in a local task).
 pub async fn run(
     context: Context,
     settings: Settings,
     mut stop: watch::Receiver<bool>,
 ) -> Result<Summary, DdsError> {
-    let who = format!("{}/{NODE_NAME}", settings.namespace);
-    let mut e = endpoints(&context, &settings)?;
-    // The spinner serves the parameter services (and follows /clock, which this node does
-    // not use: observations carry their own stamps). Without the services it is not run:
-    // its readers would cost every participant's event loop on every /clock sample.
-    if settings.options.parameter_services {
-        let spinner = e.node.spinner().map_err(dds("spinner"))?;
-        let spinner_who = who.clone();
-        tokio::task::spawn_local(async move {
-            if let Err(err) = spinner.spin().await {
-                eprintln!("[{spinner_who}] spinner stopped: {err:?}");
-            }
-        });
-    }
+    let e = endpoints(&context, &settings)?;
+    let log = &*e.log;
     let rng = Pcg64Mcg::seed_from_u64(derive(
         settings.seed,
         Stream::Controller,
@@ -173,21 +142,14 @@ pub async fn run(
     let mut assignments = e.assignments.as_ref().map(|s| Box::pin(s.async_stream()));
     let publish = |cmd: VelocityCommand, write: &mut WarnCounter| {
         if let Err(err) = e.cmd_vel.publish(Twist::from(cmd)) {
-            write.warn(&who, || format!("cmd_vel: {err:?}"));
+            write.warn(log, || format!("cmd_vel: {err:?}"));
         }
     };
     // The parameters in force as ROS parameters, so `ros2 param get` shows them.
     let reflect = |params: &SearchParams| {
-        if !settings.options.parameter_services {
-            return;
-        }
-        e.reflecting.store(true, Ordering::Relaxed);
         for (name, value) in PARAM_NAMES.iter().zip(params.to_array()) {
-            if e.node.get_parameter(name) != Some(ParameterValue::Double(value)) {
-                let _ = e.node.set_parameter(name, ParameterValue::Double(value));
-            }
+            e.parameters.reflect(name, ParameterValue::Double(value));
         }
-        e.reflecting.store(false, Ordering::Relaxed);
     };
     if *stop.borrow() {
         return Ok(summary);
@@ -203,11 +165,13 @@ pub async fn run(
             item = observations.next() => {
                 let Some(item) = item else { break };
                 // User changes of the ROS parameters first: they apply to this observation.
-                while let Ok((name, value)) = e.changes.try_recv() {
+                for (name, value) in e.parameters.take_changes() {
+                    let Some(value) = as_f64(&value) else { continue };
                     summary.ros_parameter_changes += 1;
                     let p = with_param(*core.params(), &name, value);
-                    if let Err(err) = core.set_params(p) {
-                        rejected.warn(&who, || format!("parameter {name} = {value}: {err}"));
+                    match core.set_params(p) {
+                        Ok(()) => log.info(|| format!("{name} = {value} from a parameter client, from this observation on")),
+                        Err(err) => rejected.warn(log, || format!("parameter {name} = {value}: {err}")),
                     }
                 }
                 match item {
@@ -221,7 +185,7 @@ pub async fn run(
                         }
                         Outcome::Stale => {}
                     },
-                    Err(err) => malformed.warn(&who, || format!("observation dropped: {err}")),
+                    Err(err) => malformed.warn(log, || format!("observation dropped: {err}")),
                 }
             }
             item = async {
@@ -244,12 +208,12 @@ pub async fn run(
                                     reflect(core.params());
                                 }
                             }
-                            Err(err) => rejected.warn(&who, || {
+                            Err(err) => rejected.warn(log, || {
                                 format!("search_parameters rejected ({err}): {msg:?}")
                             }),
                         }
                     }
-                    Err(err) => malformed.warn(&who, || format!("search_parameters dropped: {err}")),
+                    Err(err) => malformed.warn(log, || format!("search_parameters dropped: {err}")),
                 }
             }
             _ = async {
@@ -260,7 +224,7 @@ pub async fn run(
             } => {
                 held_since = None;
                 if let Some(cmd) = core.release_held() {
-                    late.warn(&who, || format!(
+                    late.warn(log, || format!(
                         "no new search parameters within {:.1} s; answering with the old ones",
                         settings.options.parameter_wait.as_secs_f64()
                     ));

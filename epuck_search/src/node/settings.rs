@@ -8,7 +8,9 @@ use clap::Parser;
 use epuck_interfaces::config::ExperimentConfig;
 use epuck_interfaces::config::args::ExperimentArgs;
 use epuck_interfaces::naming;
-use epuck_interfaces::ros_args::{RobotArgs, RosArgs};
+use epuck_interfaces::ros_args::{RobotArgs, RosArgs, RosOptions};
+use epuck_interfaces::ros_params::{self, Declared, ParameterTable, Range};
+use ros2_client::ParameterValue;
 use serde::Serialize;
 
 use super::core::ParameterSource;
@@ -38,6 +40,8 @@ pub struct Options {
     pub parameter_services: bool,
     /// Read `observation` best effort (for a simulator in the same participant).
     pub best_effort_inputs: bool,
+    /// Logging and `use_sim_time` from `--ros-args`.
+    pub ros: RosOptions,
 }
 
 impl Default for Options {
@@ -49,6 +53,7 @@ impl Default for Options {
             parameter_wait: Duration::from_secs_f64(DEFAULT_PARAMETER_WAIT_S),
             parameter_services: true,
             best_effort_inputs: false,
+            ros: RosOptions::default(),
         }
     }
 }
@@ -124,6 +129,7 @@ impl Args {
             parameter_wait,
             parameter_services: !self.no_parameter_services,
             best_effort_inputs: self.best_effort_inputs,
+            ros: RosOptions::default(),
         })
     }
 }
@@ -188,17 +194,23 @@ impl Settings {
         )?;
         ros.check_node_name(NODE_NAME)?;
         s.namespace = ros.namespace_or(&s.namespace);
+        s.options.ros = ros.options(&s.namespace, NODE_NAME)?;
         let mut p = s.options.initial.to_array();
         for (name, value) in ros.parameters(&s.namespace, NODE_NAME)? {
             if name == "use_sim_time" {
                 continue;
             }
-            let k = PARAM_NAMES.iter().position(|n| *n == name).ok_or_else(|| {
-                format!(
-                    "unknown ROS parameter {name:?} (this node has {})",
+            let Some(k) = PARAM_NAMES.iter().position(|n| *n == name) else {
+                let why = if s.ros_parameters()?.declared(&name).is_some() {
+                    "it is read-only: it mirrors the node's flags and --config, use those"
+                } else {
+                    "this node has no such parameter"
+                };
+                return Err(format!(
+                    "ROS parameter {name:?} cannot be set: {why} (writable: {})",
                     PARAM_NAMES.join(", ")
-                )
-            })?;
+                ));
+            };
             p[k] = value
                 .as_f64()
                 .ok_or_else(|| format!("ROS parameter {name} must be a number, got {value:?}"))?;
@@ -207,6 +219,61 @@ impl Settings {
         s.options.initial.validate().map_err(|e| e.to_string())?;
         Ok(s)
     }
+
+    /// The node's ROS parameters: the four search parameters in force (writable, from the
+    /// next observation on, until the adapter's next assignment; their range is what
+    /// [`SearchParams::validate`] accepts), `use_sim_time`, and every other setting,
+    /// read-only (a controller, seed or namespace cannot change under a running node).
+    pub fn ros_parameters(&self) -> Result<ParameterTable, String> {
+        let mut declared = ros_params::settings_parameters(
+            self,
+            &["options.initial", "options.ros"],
+            "epuck_search_node",
+        )?;
+        const WHAT: [&str; 4] = [
+            "STEP_SIZE (paper 3): distance driven between two intensity measurements",
+            "RL_RANGE: neighbours within this distance are perceived when choosing a bearing",
+            "CW_LIMIT: largest clockwise offset from 180 deg of a random bearing",
+            "CCW_LIMIT: largest counter-clockwise offset from 180 deg of a random bearing",
+        ];
+        for ((name, value), what) in PARAM_NAMES
+            .iter()
+            .zip(self.options.initial.to_array())
+            .zip(WHAT)
+        {
+            let mut d = Declared::writable(
+                name,
+                ParameterValue::Double(value),
+                &format!(
+                    "{what}; the value in force (the adapter's assignment or the last set), a \
+                     set applies from the next observation until the adapter's next assignment"
+                ),
+            )
+            .with_range(Range::double(SearchParams::MIN_VALUE, f64::INFINITY));
+            if *name == PARAM_NAMES[0] {
+                d = d.with_constraints("must be > 0");
+            }
+            declared.push(d);
+        }
+        declared.push(ros_params::use_sim_time(self.options.ros.use_sim_time));
+        Ok(ParameterTable::new(declared)?.with_validator(Box::new(check_param)))
+    }
+}
+
+/// Checks one search parameter's value on its own, as [`SearchParams::validate`] would
+/// (the set as a whole is checked again on use).
+pub fn check_param(name: &str, value: &ParameterValue) -> Result<(), String> {
+    let Some(k) = PARAM_NAMES.iter().position(|n| *n == name) else {
+        return Ok(());
+    };
+    let ParameterValue::Double(v) = value else {
+        return Err(format!("{name} must be a double"));
+    };
+    let mut a = SearchParams::default().to_array();
+    a[k] = *v;
+    SearchParams::from_array(a)
+        .validate()
+        .map_err(|e| e.to_string())
 }
 
 #[cfg(test)]
@@ -282,6 +349,38 @@ mod tests {
                 .contains("gain")
         );
         assert!(settings(&[], &["--ros-args", "-p", "rl_range_m:=-1.0"]).is_err());
+    }
+
+    /// The four search parameters are writable, with the range `SearchParams::validate`
+    /// accepts; every other setting is read-only, and cannot be given with `-p` either.
+    #[test]
+    fn ros_parameters_four_writable_the_rest_read_only() {
+        let s = settings(&["--step-size-m", "0.3"], &[]).unwrap();
+        let t = s.ros_parameters().unwrap();
+        for name in PARAM_NAMES {
+            let d = t.declared(name).unwrap();
+            assert!(!d.read_only, "{name}");
+            assert_eq!(
+                d.range,
+                Range::double(SearchParams::MIN_VALUE, f64::INFINITY)
+            );
+        }
+        assert_eq!(t.value("step_size_m"), Some(&ParameterValue::Double(0.3)));
+        assert_eq!(t.value("robot_id"), Some(&ParameterValue::Integer(3)));
+        assert_eq!(t.value("seed"), Some(&ParameterValue::String("1".into())));
+        assert!(t.declared("controller.control_step_s").unwrap().read_only);
+        assert!(t.declared("options.initial.step_size_m").is_none());
+        let e = t
+            .check("step_size_m", ParameterValue::Double(0.0))
+            .unwrap_err();
+        assert!(e.contains("step_size_m"), "{e}");
+        assert!(
+            t.check("seed", ParameterValue::String("2".into()))
+                .unwrap_err()
+                .contains("read-only")
+        );
+        let e = settings(&[], &["--ros-args", "-p", "controller.control_step_s:=0.1"]).unwrap_err();
+        assert!(e.contains("read-only"), "{e}");
     }
 
     #[test]

@@ -4,6 +4,7 @@
 //! [`CommandBoard`]; the world's clock is [`Session`]; who reads what is [`Links`].
 
 use std::pin::Pin;
+use std::rc::Rc;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -21,6 +22,8 @@ use epuck_interfaces::msg::tf2_msgs::TFMessage;
 use epuck_interfaces::msg::visualization_msgs::MarkerArray;
 use epuck_interfaces::paper;
 use epuck_interfaces::robot::PROXIMITY_SENSORS;
+use epuck_interfaces::ros_log::NodeLog;
+use epuck_interfaces::ros_params::{NodeParameters, ServicesTask};
 use futures::stream::{SelectAll, Stream, StreamExt};
 use ros2_client::{
     Context, MessageInfo, Node, NodeName, NodeOptions, Publisher, QosProfile, ReadResult,
@@ -95,15 +98,33 @@ struct Endpoints {
     /// Written once; latched (transient local), so it must live as long as the node.
     tf_static: Publisher<TFMessage>,
     robots: Vec<RobotIo>,
+    log: Rc<NodeLog>,
+    /// Serves the (read-only) parameter services while the node runs.
+    _services: ServicesTask,
+    _parameters: Rc<NodeParameters>,
 }
 
 fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsError> {
+    let table = settings.ros_parameters().map_err(DdsError::Node)?;
     let mut node = context
         .new_node(
             NodeName::new("/", NODE_NAME).map_err(dds("node name"))?,
-            NodeOptions::new().enable_rosout(false),
+            NodeOptions::new()
+                .enable_rosout(false)
+                .start_parameter_services(false),
         )
         .map_err(dds("create node"))?;
+    let log = Rc::new(NodeLog::new(
+        &mut node,
+        NODE_NAME,
+        &settings.options.ros.log,
+    )?);
+    let (parameters, services) = NodeParameters::start(
+        &mut node,
+        table,
+        settings.options.parameter_services,
+        Rc::clone(&log),
+    )?;
     let qos = writer_qos();
     let cmd_qos = reader_qos(settings.options.best_effort_commands);
     let clock = shared::publisher(&mut node, "/", "clock", &qos)?;
@@ -142,6 +163,9 @@ fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsErr
         tf,
         tf_static,
         robots,
+        log,
+        _services: services,
+        _parameters: parameters,
     })
 }
 
@@ -198,19 +222,20 @@ pub async fn run(
     )
     .map_err(|e| DdsError::Node(e.to_string()))?;
     let inverse = IrInverse::new(&session.world().config().proximity);
-    if inverse.is_none() {
-        eprintln!(
-            "[epuck_sim] warning: the IR response table is not strictly decreasing, so raw \
-             values have no distance: ps0..ps7 carry range = NaN"
-        );
-    }
     let mut e = endpoints(&context, &settings)?;
+    if inverse.is_none() {
+        e.log.warn(|| {
+            "the IR response table is not strictly decreasing, so raw values have no \
+             distance: ps0..ps7 carry range = NaN"
+                .into()
+        });
+    }
     let frames: Vec<RobotFrames> = e.robots.iter().map(|r| r.frames.clone()).collect();
     if let Err(err) = e
         .tf_static
         .publish(convert::tf_static(&settings.world.geometry, &frames))
     {
-        eprintln!("[epuck_sim] warning: publishing /tf_static: {err:?}");
+        e.log.warn(|| format!("publishing /tf_static: {err:?}"));
     }
     // The spinner follows discovery and matching (ros2-client's counts in `Links`).
     let spinner = e.node.spinner().map_err(dds("spinner"))?;
@@ -223,13 +248,15 @@ pub async fn run(
     if let Some(ready) = &ready {
         ready.store(true, Ordering::Release);
     }
-    eprintln!(
-        "[epuck_sim] {n} robots under {}_<i>, domain {}, {:?} mode, {} topics, ready after {setup_s:.2} s",
-        o.namespace_prefix,
-        context.domain_id(),
-        o.mode,
-        5 + n * (1 + OUT_TOPICS),
-    );
+    e.log.info(|| {
+        format!(
+            "{n} robots under {}_<i>, domain {}, {:?} mode, {} topics, ready after {setup_s:.2} s",
+            o.namespace_prefix,
+            context.domain_id(),
+            o.mode,
+            5 + n * (1 + OUT_TOPICS),
+        )
+    });
     let mut commands: SelectAll<CommandStream<'_>> = SelectAll::new();
     for (i, r) in e.robots.iter().enumerate() {
         commands.push(Box::pin(r.cmd_vel.async_stream().map(move |m| (i, m))));
@@ -377,11 +404,11 @@ impl Run<'_> {
                     break;
                 }
                 if Instant::now() >= deadline || *stop.borrow() {
-                    eprintln!(
-                        "[epuck_sim] warning: only {c} of the {} robots waited for are connected after {:.1} s; starting anyway",
+                    self.e.log.warn(|| format!(
+                        "only {c} of the {} robots waited for are connected after {:.1} s; starting anyway",
                         o.wait_for_robots,
                         o.start_timeout.as_secs_f64()
-                    );
+                    ));
                     break;
                 }
                 let tick = tokio::time::sleep(Duration::from_millis(20));
@@ -406,12 +433,14 @@ impl Run<'_> {
         if self.summary.connected_at_start == self.settings.robots() {
             self.summary.all_connected_after_s = Some(self.started.elapsed().as_secs_f64());
         }
-        eprintln!(
-            "[epuck_sim] starting with {} of {} robots connected after {:.2} s",
-            self.summary.connected_at_start,
-            self.settings.robots(),
-            self.started.elapsed().as_secs_f64()
-        );
+        self.e.log.info(|| {
+            format!(
+                "starting with {} of {} robots connected after {:.2} s",
+                self.summary.connected_at_start,
+                self.settings.robots(),
+                self.started.elapsed().as_secs_f64()
+            )
+        });
     }
 
     /// Lockstep: wait until every awaited robot answered the step published at
@@ -500,23 +529,27 @@ impl Run<'_> {
         let n = self.settings.robots();
         self.publish_unresponsive_if_changed(session);
         if events.phase_changed {
-            eprintln!(
-                "[epuck_sim] iteration {}: scenario phase {} ({} targets of power {})",
-                session.iteration(),
-                session.phase(),
-                session.world().targets().len(),
-                session.world().targets().first().map_or(0.0, |t| t.power)
-            );
+            self.e.log.info(|| {
+                format!(
+                    "iteration {}: scenario phase {} ({} targets of power {})",
+                    session.iteration(),
+                    session.phase(),
+                    session.world().targets().len(),
+                    session.world().targets().first().map_or(0.0, |t| t.power)
+                )
+            });
         }
         if self.summary.all_connected_after_s.is_none() && {
             self.refresh_links_if_due();
             self.links.connected(&self.board) == n
         } {
             self.summary.all_connected_after_s = Some(self.started.elapsed().as_secs_f64());
-            eprintln!(
-                "[epuck_sim] all {n} robots connected after {:.2} s",
-                self.started.elapsed().as_secs_f64()
-            );
+            self.e.log.info(|| {
+                format!(
+                    "all {n} robots connected after {:.2} s",
+                    self.started.elapsed().as_secs_f64()
+                )
+            });
         }
         let steps = session.world().steps();
         pace.rtf.update(steps, Instant::now());
@@ -526,15 +559,15 @@ impl Run<'_> {
             pace.last_progress = Instant::now();
             let c = self.board.counters();
             let rtf = pace.rtf.value();
-            eprintln!(
-                "[epuck_sim] step {steps}, sim {:.1} s, iteration {}, {:.0} steps/s ({rtf:.1}x real time), awaited {awaited}, timed-out steps {}, rejected {}, targets found {}",
+            self.e.log.info(|| format!(
+                "step {steps}, sim {:.1} s, iteration {}, {:.0} steps/s ({rtf:.1}x real time), awaited {awaited}, timed-out steps {}, rejected {}, targets found {}",
                 session.world().time_s(),
                 session.iteration(),
                 rtf / self.settings.world.control_step_s,
                 c.timed_out_steps,
                 c.rejected,
                 session.world().targets_found()
-            );
+            ));
         }
     }
 
@@ -569,7 +602,7 @@ impl Run<'_> {
         (i, item): (usize, ReadResult<(Twist, MessageInfo)>),
         published_at: Option<i64>,
     ) {
-        let who = "epuck_sim";
+        let log = &*self.e.log;
         match item {
             Ok((twist, info)) => {
                 let sent = info.source_timestamp().map(|t| t.to_nanos());
@@ -577,7 +610,7 @@ impl Run<'_> {
                 let result = convert::command_from_twist(&twist);
                 if let Received::Rejected(e) = self.board.offer(i, result, fresh) {
                     let ns = self.settings.namespace(i);
-                    self.rejected.warn(who, || {
+                    self.rejected.warn(log, || {
                         format!(
                             "{ns}/cmd_vel rejected ({e}): linear.x = {}, angular.z = {}; the \
                              robot keeps its last command",
@@ -588,7 +621,7 @@ impl Run<'_> {
             }
             Err(e) => {
                 let ns = self.settings.namespace(i);
-                self.malformed.warn(who, || {
+                self.malformed.warn(log, || {
                     format!("{ns}/cmd_vel: unreadable message dropped: {e}")
                 });
             }
@@ -597,7 +630,7 @@ impl Run<'_> {
 
     fn failed_write(&mut self, what: &str, e: &dyn std::fmt::Debug) {
         self.write
-            .warn("epuck_sim", || format!("publishing {what}: {e:?}"));
+            .warn(&self.e.log, || format!("publishing {what}: {e:?}"));
     }
 }
 
@@ -615,23 +648,27 @@ fn report_timeout(run: &mut Run<'_>, session: &Session, awaited: usize) {
     let o = &run.settings.options;
     for i in gone {
         let event = RobotEvent::at(i, session);
-        eprintln!(
-            "[epuck_sim] {}: no command for {} steps in a row (step {}, sim {:.2} s, iteration {}); no longer waited for, stands still until it sends one",
-            run.settings.namespace(i),
-            o.give_up_after_steps,
-            event.step,
-            event.sim_time_s,
-            event.iteration
-        );
+        run.e.log.warn(|| {
+            format!(
+                "{}: no command for {} steps in a row (step {}, sim {:.2} s, iteration {}); robot lost: no longer waited for, stands still until it sends one",
+                run.settings.namespace(i),
+                o.give_up_after_steps,
+                event.step,
+                event.sim_time_s,
+                event.iteration
+            )
+        });
         run.summary.record_lost(event);
     }
     let timed_out = run.board.counters().timed_out_steps;
-    if timed_out <= WarnCounter::LIMIT || timed_out.is_multiple_of(1000) {
-        eprintln!(
-            "[epuck_sim] step {}: {late} of {awaited} robots late after {} ms; they keep their last command (timed-out steps so far: {timed_out})",
-            session.world().steps(),
-            o.lockstep_timeout.as_millis(),
-        );
+    if WarnCounter::logs(timed_out) {
+        run.e.log.warn(|| {
+            format!(
+                "step {}: {late} of {awaited} robots late after {} ms; they keep their last command (timed-out steps so far: {timed_out})",
+                session.world().steps(),
+                o.lockstep_timeout.as_millis(),
+            )
+        });
     }
 }
 
@@ -644,13 +681,15 @@ impl Run<'_> {
         };
         for i in returned {
             let event = RobotEvent::at(i, session);
-            eprintln!(
-                "[epuck_sim] {}: commands again (step {}, sim {:.2} s, iteration {}); waited for again",
-                self.settings.namespace(i),
-                event.step,
-                event.sim_time_s,
-                event.iteration
-            );
+            self.e.log.info(|| {
+                format!(
+                    "{}: commands again (step {}, sim {:.2} s, iteration {}); robot rejoined: waited for again",
+                    self.settings.namespace(i),
+                    event.step,
+                    event.sim_time_s,
+                    event.iteration
+                )
+            });
             self.summary.record_returned(event);
         }
         let world = session.world();

@@ -8,7 +8,8 @@ use clap::{Parser, ValueEnum};
 use epuck_interfaces::config::args::ExperimentArgs;
 use epuck_interfaces::config::{ExperimentConfig, SharedIntensity};
 use epuck_interfaces::naming;
-use epuck_interfaces::ros_args::RosArgs;
+use epuck_interfaces::ros_args::{RosArgs, RosOptions};
+use epuck_interfaces::ros_params::{self, ParameterTable, Range};
 use serde::Serialize;
 
 use super::core::links::{OutTopic, reader_requirement};
@@ -89,6 +90,11 @@ pub struct Options {
     pub best_effort_commands: bool,
     /// Print the summary as one JSON line on stdout at exit too.
     pub summary_json: bool,
+    /// Offer the ROS parameter services (12 DDS endpoints and a `/parameter_events`
+    /// writer).
+    pub parameter_services: bool,
+    /// Logging and `use_sim_time` from `--ros-args`.
+    pub ros: RosOptions,
 }
 
 impl Default for Options {
@@ -109,6 +115,8 @@ impl Default for Options {
             publish_unread: false,
             best_effort_commands: false,
             summary_json: false,
+            parameter_services: true,
+            ros: RosOptions::default(),
         }
     }
 }
@@ -185,6 +193,10 @@ pub struct Args {
     /// acknowledgements); default reliable, as rclpy and the e-puck driver publish.
     #[arg(long)]
     pub best_effort_commands: bool,
+    /// Do not offer the ROS parameter services (`ros2 param`: the node's settings,
+    /// read-only).
+    #[arg(long)]
+    pub no_parameter_services: bool,
 }
 
 /// At most a year: longer waits are surely mistakes, and `Instant + Duration` must not
@@ -226,6 +238,8 @@ impl Args {
             publish_unread: self.publish_unread,
             best_effort_commands: self.best_effort_commands,
             summary_json: self.summary_json,
+            parameter_services: !self.no_parameter_services,
+            ros: RosOptions::default(),
         })
     }
 }
@@ -345,11 +359,29 @@ impl Settings {
         }
         ros.refuse_parameters("/", NODE_NAME, "epuck_sim_node")?;
         let experiment = args.experiment.load().map_err(|e| e.to_string())?;
-        Self::new(
-            &experiment,
-            args.options()?,
-            naming::domain_id_from(ros_domain_id)?,
-        )
+        let mut options = args.options()?;
+        options.ros = ros.options("/", NODE_NAME)?;
+        Self::new(&experiment, options, naming::domain_id_from(ros_domain_id)?)
+    }
+
+    /// The node's ROS parameters: every setting (world, scenario, seed, stepping), all
+    /// read-only: a world, a clock or a stepping protocol that changed under the running
+    /// swarm would no longer be the experiment its `launch.json` and `iterations.csv`
+    /// describe; and `use_sim_time`.
+    pub fn ros_parameters(&self) -> Result<ParameterTable, String> {
+        let mut declared =
+            ros_params::settings_parameters(self, &["options.ros"], "epuck_sim_node")?;
+        let max_robots = i64::try_from(epuck_interfaces::config::limits::MAX_ROBOTS)
+            .map_err(|e| e.to_string())?;
+        for d in &mut declared {
+            match d.name.as_str() {
+                "world.robots" => d.range = Range::integer(1, max_robots),
+                "options.give_up_after_steps" => d.range = Range::integer(1, u32::MAX.into()),
+                _ => {}
+            }
+        }
+        declared.push(ros_params::use_sim_time(self.options.ros.use_sim_time));
+        ParameterTable::new(declared)
     }
 
     pub fn robots(&self) -> usize {
@@ -409,6 +441,34 @@ mod tests {
                 .unwrap()
                 .steps,
             Some(3 * 2 * 938) // 60 / 0.064 = 937.5, rounded
+        );
+    }
+
+    /// Every setting is a read-only ROS parameter holding the value in force; ranges come
+    /// from the settings' limits.
+    #[test]
+    fn ros_parameters_mirror_the_settings_read_only() {
+        use ros2_client::ParameterValue;
+        let s = settings(&["--robots", "5", "--lockstep-timeout-ms", "300"]).unwrap();
+        let t = s.ros_parameters().unwrap();
+        assert_eq!(t.value("world.robots"), Some(&ParameterValue::Integer(5)));
+        assert_eq!(
+            t.value("options.lockstep_timeout_s"),
+            Some(&ParameterValue::Double(0.3))
+        );
+        assert_eq!(
+            t.value("world_seed"),
+            Some(&ParameterValue::String(s.world_seed.to_string()))
+        );
+        assert_eq!(
+            t.declared("world.robots").unwrap().range,
+            Range::integer(1, epuck_interfaces::config::limits::MAX_ROBOTS as i64)
+        );
+        assert!(t.names().all(|n| t.declared(n).unwrap().read_only));
+        assert!(
+            t.check("world.robots", ParameterValue::Integer(6))
+                .unwrap_err()
+                .contains("read-only")
         );
     }
 

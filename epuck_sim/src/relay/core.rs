@@ -95,6 +95,17 @@ impl RelayCore {
         }
     }
 
+    /// How much older than the pose a reading may be, from the next odometry on (the
+    /// relay's writable ROS parameter `max_age_s`; the caller checks the value with
+    /// [`check_max_age_s`](super::settings::check_max_age_s)).
+    pub fn set_max_age_s(&mut self, max_age_s: f64) {
+        self.max_age_s = max_age_s;
+    }
+
+    pub fn max_age_s(&self) -> f64 {
+        self.max_age_s
+    }
+
     pub fn counters(&self) -> &RelayCounters {
         &self.counters
     }

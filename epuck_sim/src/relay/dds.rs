@@ -1,14 +1,18 @@
 //! The relay's DDS shell: one ros2-client node `<ns>/observation_relay`, its readers and
 //! its writer, and the loop that feeds [`RelayCore`].
 
+use std::rc::Rc;
+
 use epuck_interfaces::dds::{self as shared, DdsError, WarnCounter, dds};
 use epuck_interfaces::msg::epuck::{Observation, RelativeLocalisation};
 use epuck_interfaces::msg::nav_msgs::Odometry;
 use epuck_interfaces::msg::sensor_msgs::{Illuminance, Range};
 use epuck_interfaces::msg::tf2_msgs::TFMessage;
 use epuck_interfaces::robot::PROXIMITY_SENSORS;
+use epuck_interfaces::ros_log::NodeLog;
+use epuck_interfaces::ros_params::NodeParameters;
 use futures::StreamExt;
-use ros2_client::{Context, NodeName, NodeOptions};
+use ros2_client::{Context, NodeName, NodeOptions, ParameterValue};
 use serde::Serialize;
 use tokio::sync::watch;
 
@@ -24,10 +28,30 @@ pub struct Summary {
     /// Samples that did not decode.
     pub malformed_messages: u64,
     pub write_errors: u64,
+    /// `max_age_s` changes taken from parameter clients.
+    pub ros_parameter_changes: u64,
 }
 
 /// Depth of every reader: the relay keeps only the latest reading of each sensor.
 const DEPTH: usize = 10;
+
+/// Apply the values parameter clients set since the last odometry (only `max_age_s` is
+/// writable); returns how many.
+fn apply_parameter_changes(
+    parameters: &NodeParameters,
+    core: &mut RelayCore,
+    log: &NodeLog,
+) -> u64 {
+    let mut applied = 0;
+    for (name, value) in parameters.take_changes() {
+        if let ("max_age_s", ParameterValue::Double(v)) = (name.as_str(), value) {
+            applied += 1;
+            core.set_max_age_s(v);
+            log.info(|| format!("max_age_s = {v} s from a parameter client"));
+        }
+    }
+    applied
+}
 
 /// Run the relay in `context` until `stop` turns true. Needs a tokio `LocalSet`.
 pub async fn run(
@@ -37,12 +61,24 @@ pub async fn run(
 ) -> Result<Summary, DdsError> {
     let ns = settings.namespace.as_str();
     let who = format!("{ns}/{NODE_NAME}");
+    let table = settings.ros_parameters().map_err(DdsError::Node)?;
     let mut node = context
         .new_node(
             NodeName::new(ns, NODE_NAME).map_err(dds("node name"))?,
-            NodeOptions::new().enable_rosout(false),
+            NodeOptions::new()
+                .enable_rosout(false)
+                .start_parameter_services(false),
         )
         .map_err(dds("create node"))?;
+    let log = Rc::new(NodeLog::new(&mut node, &who, &settings.ros.log)?);
+    let (parameters, _services) = NodeParameters::start(
+        &mut node,
+        table,
+        settings.parameter_services,
+        Rc::clone(&log),
+    )?;
+    let log = &*log;
+    let mut parameter_changes = 0;
     // Best effort matches a driver's reliable and sensor-data (best-effort) publishers.
     let input = shared::best_effort_reader(DEPTH);
     let observation =
@@ -75,7 +111,7 @@ pub async fn run(
     let mut rejected = WarnCounter::default();
     let mut write = WarnCounter::default();
     if let Err(e) = tf_static.publish(core.static_transforms(&settings.geometry)) {
-        write.warn(&who, || format!("/tf_static: {e:?}"));
+        write.warn(log, || format!("/tf_static: {e:?}"));
     }
     let mut odom_stream = Box::pin(odom.async_stream());
     let mut ps_stream = futures::stream::select_all(
@@ -98,41 +134,45 @@ pub async fn run(
             Some((k, item)) = ps_stream.next() => match item {
                 Ok((msg, _)) => {
                     if let Err(e) = core.on_range(k, &msg) {
-                        rejected.warn(&who, || format!("ps{k} rejected: {e}"));
+                        rejected.warn(log, || format!("ps{k} rejected: {e}"));
                     }
                 }
-                Err(e) => malformed.warn(&who, || format!("ps{k} dropped: {e}")),
+                Err(e) => malformed.warn(log, || format!("ps{k} dropped: {e}")),
             },
             Some(item) = intensity_stream.next() => match item {
                 Ok((msg, _)) => {
                     if let Err(e) = core.on_intensity(&msg) {
-                        rejected.warn(&who, || format!("{int_base} rejected: {e}"));
+                        rejected.warn(log, || format!("{int_base} rejected: {e}"));
                     }
                 }
-                Err(e) => malformed.warn(&who, || format!("{int_base} dropped: {e}")),
+                Err(e) => malformed.warn(log, || format!("{int_base} dropped: {e}")),
             },
             Some(item) = board_stream.next() => match item {
                 Ok((msg, _)) => {
                     if let Err(e) = core.on_neighbours(&msg) {
-                        rejected.warn(&who, || format!("relative_localisation rejected: {e}"));
+                        rejected.warn(log, || format!("relative_localisation rejected: {e}"));
                     }
                 }
-                Err(e) => malformed.warn(&who, || format!("relative_localisation dropped: {e}")),
+                Err(e) => malformed.warn(log, || format!("relative_localisation dropped: {e}")),
             },
             Some(item) = odom_stream.next() => match item {
-                Ok((msg, _)) => match core.on_odometry(&msg) {
-                    Ok(Some(obs)) => {
-                        if let Err(e) = tf.publish(core.transform(&obs)) {
-                            write.warn(&who, || format!("/tf: {e:?}"));
+                Ok((msg, _)) => {
+                    // Changes from parameter clients first: they apply to this odometry.
+                    parameter_changes += apply_parameter_changes(&parameters, &mut core, log);
+                    match core.on_odometry(&msg) {
+                        Ok(Some(obs)) => {
+                            if let Err(e) = tf.publish(core.transform(&obs)) {
+                                write.warn(log, || format!("/tf: {e:?}"));
+                            }
+                            if let Err(e) = observation.publish(obs) {
+                                write.warn(log, || format!("observation: {e:?}"));
+                            }
                         }
-                        if let Err(e) = observation.publish(obs) {
-                            write.warn(&who, || format!("observation: {e:?}"));
-                        }
+                        Ok(None) => {}
+                        Err(e) => rejected.warn(log, || format!("odom rejected: {e}")),
                     }
-                    Ok(None) => {}
-                    Err(e) => rejected.warn(&who, || format!("odom rejected: {e}")),
-                },
-                Err(e) => malformed.warn(&who, || format!("odom dropped: {e}")),
+                }
+                Err(e) => malformed.warn(log, || format!("odom dropped: {e}")),
             },
         }
     }
@@ -140,5 +180,6 @@ pub async fn run(
         counters: core.counters().clone(),
         malformed_messages: malformed.count,
         write_errors: write.count,
+        ros_parameter_changes: parameter_changes,
     })
 }

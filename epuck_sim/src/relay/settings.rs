@@ -6,7 +6,9 @@ use epuck_interfaces::config::ExperimentConfig;
 use epuck_interfaces::config::args::ExperimentArgs;
 use epuck_interfaces::naming;
 use epuck_interfaces::robot::{EpuckGeometry, Pose2};
-use epuck_interfaces::ros_args::{RobotArgs, RosArgs};
+use epuck_interfaces::ros_args::{RobotArgs, RosArgs, RosOptions};
+use epuck_interfaces::ros_params::{self, Declared, ParameterTable, Range};
+use ros2_client::ParameterValue;
 use serde::Serialize;
 
 use crate::ProximityConfig;
@@ -42,8 +44,29 @@ pub struct Args {
     pub odom_origin: String,
     /// How much older than the pose a proximity, intensity or neighbour reading may be, in
     /// the stamps' seconds.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = DEFAULT_MAX_AGE_S)]
     pub max_age_s: f64,
+    /// Do not offer the ROS parameter services (`ros2 param`).
+    #[arg(long)]
+    pub no_parameter_services: bool,
+}
+
+/// How much older than the pose a reading may be unless told otherwise (seconds of the
+/// stamps): a few control steps of a real e-puck driver.
+pub const DEFAULT_MAX_AGE_S: f64 = 0.5;
+
+/// The values `max_age_s` may take (the flag and the ROS parameter): from this, finite.
+pub const MAX_AGE_S_MIN: f64 = 0.0;
+
+/// `max_age_s` checked (finite, at least [`MAX_AGE_S_MIN`]), or why not.
+pub fn check_max_age_s(v: f64) -> Result<f64, String> {
+    if v.is_finite() && v >= MAX_AGE_S_MIN {
+        Ok(v)
+    } else {
+        Err(format!(
+            "max_age_s must be a finite number >= {MAX_AGE_S_MIN}, got {v}"
+        ))
+    }
 }
 
 /// Everything the relay needs, checked.
@@ -58,8 +81,13 @@ pub struct Settings {
     /// `(namespace, base name)` of the intensity topic.
     pub intensity_topic: (String, String),
     pub odom_origin: Pose2,
+    /// At start-up; the ROS parameter `max_age_s` changes it while the relay runs.
     pub max_age_s: f64,
     pub domain_id: u16,
+    /// Offer the ROS parameter services.
+    pub parameter_services: bool,
+    /// Logging and `use_sim_time` from `--ros-args`.
+    pub ros: RosOptions,
 }
 
 fn parse_origin(text: &str) -> Result<Pose2, String> {
@@ -108,12 +136,7 @@ impl Settings {
     /// The relay for `args`'s robot in `experiment` (validated).
     pub fn new(experiment: &ExperimentConfig, args: &Args, domain_id: u16) -> Result<Self, String> {
         experiment.validate().map_err(|e| e.to_string())?;
-        if !(args.max_age_s.is_finite() && args.max_age_s >= 0.0) {
-            return Err(format!(
-                "--max-age-s must be a finite number >= 0, got {}",
-                args.max_age_s
-            ));
-        }
+        check_max_age_s(args.max_age_s).map_err(|e| format!("--max-age-s: {e}"))?;
         let namespace = args.robot.namespace()?;
         Ok(Self {
             intensity_topic: topic_in(&namespace, &args.intensity_topic)?,
@@ -123,12 +146,15 @@ impl Settings {
             odom_origin: parse_origin(&args.odom_origin)?,
             max_age_s: args.max_age_s,
             domain_id,
+            parameter_services: !args.no_parameter_services,
+            ros: RosOptions::default(),
         })
     }
 
     /// The binary's settings: the flags, the experiment they name, `ROS_DOMAIN_ID`, and
-    /// `--ros-args`: the namespace (`__ns`); the relay has no ROS parameters but
-    /// `use_sim_time`, which changes nothing (it relays the stamps it gets).
+    /// `--ros-args`: the namespace (`__ns`), logging, and `max_age_s` (`-p max_age_s:=0.3`,
+    /// its one writable parameter) and `use_sim_time` (changes nothing: it relays the
+    /// stamps it gets); any other parameter is refused (read-only, or unknown).
     pub fn from_args(
         args: &Args,
         ros: &RosArgs,
@@ -139,8 +165,46 @@ impl Settings {
         ros.check_node_name(NODE_NAME)?;
         s.namespace = ros.namespace_or(&s.namespace);
         s.intensity_topic = topic_in(&s.namespace, &args.intensity_topic)?;
-        ros.refuse_parameters(&s.namespace, NODE_NAME, "epuck_relay_node")?;
+        s.ros = ros.options(&s.namespace, NODE_NAME)?;
+        for (name, value) in ros.parameters(&s.namespace, NODE_NAME)? {
+            match name.as_str() {
+                "use_sim_time" => {}
+                "max_age_s" => {
+                    let v = value.as_f64().ok_or_else(|| {
+                        format!("ROS parameter max_age_s must be a number, got {value:?}")
+                    })?;
+                    s.max_age_s = check_max_age_s(v)?;
+                }
+                _ => {
+                    return Err(format!(
+                        "epuck_relay_node: ROS parameter {name:?} cannot be set: only \
+                         max_age_s is writable, the others mirror the flags and --config"
+                    ));
+                }
+            }
+        }
         Ok(s)
+    }
+
+    /// The relay's ROS parameters: `max_age_s` (writable: how stale a reading may be can
+    /// change without disturbing anything, from the next odometry on), `use_sim_time`, and
+    /// every other setting, read-only (the IR table, frames, topics and origin are fixed
+    /// once its endpoints exist).
+    pub fn ros_parameters(&self) -> Result<ParameterTable, String> {
+        let mut declared =
+            ros_params::settings_parameters(self, &["max_age_s", "ros"], "epuck_relay_node")?;
+        declared.push(
+            Declared::writable(
+                "max_age_s",
+                ParameterValue::Double(self.max_age_s),
+                "how much older than the pose a proximity, intensity or neighbour reading may \
+                 be, in the stamps' seconds; an older one skips the step (applies from the \
+                 next odometry)",
+            )
+            .with_range(Range::double(MAX_AGE_S_MIN, f64::INFINITY)),
+        );
+        declared.push(ros_params::use_sim_time(self.ros.use_sim_time));
+        ParameterTable::new(declared)
     }
 }
 
@@ -197,6 +261,31 @@ mod tests {
         ] {
             assert!(settings(bad, &[]).is_err(), "{bad:?}");
         }
+    }
+
+    /// `max_age_s` is writable (flag, `-p`, parameter clients) within what the flag
+    /// accepts; the rest is read-only.
+    #[test]
+    fn max_age_s_is_the_writable_parameter() {
+        let s = settings(&[], &["--ros-args", "-p", "max_age_s:=0.25"]).unwrap();
+        assert_eq!(s.max_age_s, 0.25);
+        let t = s.ros_parameters().unwrap();
+        let d = t.declared("max_age_s").unwrap();
+        assert!(!d.read_only);
+        assert_eq!(d.range, Range::double(MAX_AGE_S_MIN, f64::INFINITY));
+        assert_eq!(
+            t.check("max_age_s", ParameterValue::Double(1.0)),
+            Ok(ParameterValue::Double(1.0))
+        );
+        assert!(t.check("max_age_s", ParameterValue::Double(-0.1)).is_err());
+        assert!(
+            t.check("max_age_s", ParameterValue::Double(f64::NAN))
+                .is_err()
+        );
+        assert!(t.declared("odom_origin.x_m").unwrap().read_only);
+        assert!(settings(&[], &["--ros-args", "-p", "max_age_s:=-1.0"]).is_err());
+        let e = settings(&[], &["--ros-args", "-p", "odom_origin.x_m:=1.0"]).unwrap_err();
+        assert!(e.contains("only max_age_s is writable"), "{e}");
     }
 
     #[test]

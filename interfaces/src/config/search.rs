@@ -69,6 +69,10 @@ impl Default for SearchParams {
 }
 
 impl SearchParams {
+    /// The smallest value [`Self::validate`] accepts for any parameter (the step size must
+    /// be strictly above it); there is no upper bound.
+    pub const MIN_VALUE: f64 = 0.0;
+
     /// The parameters from `[step, rl_range, cw, ccw]` (unchecked: see [`Self::validate`]).
     pub fn from_array(
         [step_size_m, rl_range_m, cw_limit_rad, ccw_limit_rad]: [f64; PARAM_COUNT],
@@ -99,11 +103,11 @@ impl SearchParams {
             if !value.is_finite() {
                 return Err(ParamError::NotFinite { name, value });
             }
-            if value < 0.0 {
+            if value < Self::MIN_VALUE {
                 return Err(ParamError::Negative { name, value });
             }
         }
-        if self.step_size_m <= 0.0 {
+        if self.step_size_m <= Self::MIN_VALUE {
             return Err(ParamError::NonPositiveStep(self.step_size_m));
         }
         Ok(())

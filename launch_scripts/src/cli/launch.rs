@@ -7,6 +7,7 @@ use std::time::Duration;
 use anyhow::{Context, Result};
 use clap::Args;
 use epuck_interfaces::config::ExperimentConfig;
+use epuck_interfaces::ros_log::LogSettings;
 
 use super::adapt::AdaptArgs;
 use crate::launch::plan::Stepping;
@@ -31,10 +32,16 @@ pub struct LaunchArgs {
     /// topics and miss nothing.
     #[arg(long, default_value_t = 0.0)]
     start_after_s: f64,
-    /// Let the search nodes offer the ROS parameter services (`ros2 param`, rclpy
-    /// parameter clients). Off by default: 13 more DDS endpoints per robot slow the run.
+    /// Do not let the nodes offer the ROS parameter services (`ros2 param list|get|
+    /// describe|set`, rclpy parameter clients); on by default (BENCHMARKS.md has what they
+    /// cost: 13 DDS endpoints per node).
     #[arg(long)]
-    parameter_services: bool,
+    no_parameter_services: bool,
+    /// Severity threshold of every node's log (console and `/rosout`), as rcl's
+    /// `--ros-args --log-level`: `LEVEL` (debug, info, warn, error, fatal) or
+    /// `LOGGER:=LEVEL` (e.g. `epuck_3.epuck_search:=debug`); repeatable.
+    #[arg(long, value_name = "[LOGGER:=]LEVEL")]
+    log_level: Vec<String>,
     /// Sim seconds a robot's PSO adapter waits for its neighbours' particle states before
     /// it moves with those that came (the paper's synchronous PSO, with a bound so that a
     /// missing neighbour never blocks the swarm). Default: the configuration's
@@ -63,7 +70,9 @@ pub struct RobotArgs {
     #[arg(long)]
     robot_id: usize,
     #[arg(long)]
-    parameter_services: bool,
+    no_parameter_services: bool,
+    #[arg(long)]
+    log_level: Vec<String>,
     #[arg(long)]
     neighbour_timeout_s: f64,
     #[arg(long)]
@@ -104,7 +113,8 @@ pub fn launch(args: &LaunchArgs) -> Result<()> {
         quiet: args.common.quiet,
         processes: args.processes,
         robot: RobotOptions {
-            parameter_services: args.parameter_services,
+            parameter_services: !args.no_parameter_services,
+            log: LogSettings::with_levels(&args.log_level).map_err(anyhow::Error::msg)?,
             neighbour_timeout_s,
             pinned: !args.no_pinning,
         },
@@ -151,7 +161,8 @@ pub fn robot(args: &RobotArgs) -> Result<()> {
         &config,
         args.robot_id,
         RobotOptions {
-            parameter_services: args.parameter_services,
+            parameter_services: !args.no_parameter_services,
+            log: LogSettings::with_levels(&args.log_level).map_err(anyhow::Error::msg)?,
             neighbour_timeout_s: args.neighbour_timeout_s,
             pinned: !args.no_pinning,
         },

@@ -19,6 +19,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context as _, Result, bail};
 use epuck_interfaces::dds as shared;
 use epuck_interfaces::msg::epuck::{ParticleState, SwarmStatus, UnresponsiveRobots};
+use epuck_interfaces::ros_log::{LogSettings, NodeLog};
 use futures::StreamExt;
 use indicatif::ProgressBar;
 use ros2_client::{Context, NodeName, NodeOptions};
@@ -54,10 +55,13 @@ pub struct LaunchOptions {
 }
 
 /// How every robot's nodes run, in this process or in one of their own.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RobotOptions {
-    /// Search nodes offer the ROS parameter services.
+    /// Every node (simulator, search nodes, adapters) offers the ROS parameter services.
     pub parameter_services: bool,
+    /// Every node's logging (`--log-level`); the launcher's own node logs to `/rosout` at
+    /// the same levels.
+    pub log: LogSettings,
     /// Sim seconds an adapter waits for its neighbours' states before it moves without.
     pub neighbour_timeout_s: f64,
     /// A process per robot: pinned to one CPU (round robin) and under `SCHED_BATCH`
@@ -152,6 +156,9 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
         ),
         None => None,
     };
+    let mut sim_settings = sim_settings;
+    sim_settings.options.parameter_services = options.robot.parameter_services;
+    sim_settings.options.ros.log = options.robot.log.clone();
     let context = epuck_interfaces::dds::new_context(domain_id)?;
     let mut recorder = RunRecorder::create(&options.out, config, options.force)?;
     let n = config.world.robots;
@@ -337,6 +344,25 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
     Ok(report)
 }
 
+/// Robot `i`'s search node and adapter as the launch runs them: the plan's settings with
+/// the launch's parameter services and logging. `one_process`: in the simulator's
+/// participant.
+fn robot_settings(
+    config: &ExperimentConfig,
+    i: usize,
+    domain_id: u16,
+    robot: &RobotOptions,
+    one_process: bool,
+) -> Result<(epuck_search::node::Settings, pso_adapter::node::Settings)> {
+    let mut s = plan::search_settings(config, i, domain_id, robot.parameter_services, one_process)?;
+    s.options.ros.log = robot.log.clone();
+    let mut a =
+        plan::adapter_settings(config, i, domain_id, one_process, robot.neighbour_timeout_s)?;
+    a.options.parameter_services = robot.parameter_services;
+    a.options.ros.log = robot.log.clone();
+    Ok((s, a))
+}
+
 /// The simulator node's thread and what it returns.
 type SimThread = std::thread::JoinHandle<Result<epuck_sim::node::Summary, shared::DdsError>>;
 
@@ -364,20 +390,7 @@ impl RobotNodes<'_> {
         let o = self.options;
         match o.processes {
             Processes::One => {
-                let s = plan::search_settings(
-                    self.config,
-                    i,
-                    self.domain_id,
-                    o.robot.parameter_services,
-                    true,
-                )?;
-                let a = plan::adapter_settings(
-                    self.config,
-                    i,
-                    self.domain_id,
-                    true,
-                    o.robot.neighbour_timeout_s,
-                )?;
+                let (s, a) = robot_settings(self.config, i, self.domain_id, &o.robot, true)?;
                 let search = tokio::task::spawn_local(epuck_search::node::dds::run(
                     self.context.clone(),
                     s,
@@ -396,7 +409,7 @@ impl RobotNodes<'_> {
                 let exe = std::env::current_exe().context("locating the swarm executable")?;
                 let config_file = o.out.join(RunRecorder::CONFIG_TOML);
                 let logs = o.out.join("logs");
-                self.children[i] = Some(spawn_robot(&exe, &config_file, i, &logs, o.robot)?);
+                self.children[i] = Some(spawn_robot(&exe, &config_file, i, &logs, &o.robot)?);
             }
         }
         Ok(())
@@ -461,6 +474,16 @@ async fn watch_run(
                 .start_parameter_services(false),
         )
         .map_err(|e| anyhow::anyhow!("create node: {e:?}"))?;
+    // To /rosout only: the launcher's own terminal lines (above the progress bar) stay as
+    // they are.
+    let log = NodeLog::new(
+        &mut node,
+        "swarm launch",
+        &LogSettings {
+            console: false,
+            ..robots.options.robot.log.clone()
+        },
+    )?;
     let qos = shared::reliable_reader(64);
     let status = shared::subscription::<SwarmStatus>(&mut node, "/swarm", "status", &qos)?;
     let (ns, base) = pso_adapter::node::NEIGHBOURHOOD_TOPIC;
@@ -507,8 +530,12 @@ async fn watch_run(
                 Some(Ok((m, _))) => {
                     if let Err(e) = monitor.on_state(&m) {
                         *ignored.entry(e.kind()).or_default() += 1;
-                        if ignored.values().sum::<u64>() <= 10 {
+                        let n = ignored.values().sum::<u64>();
+                        if n <= 10 {
                             println_above(bar, format!("swarm launch: particle state ignored: {e}"));
+                        }
+                        if shared::WarnCounter::logs(n) {
+                            log.warn(|| format!("particle state ignored ({n} so far): {e}"));
                         }
                     }
                 }
@@ -539,7 +566,7 @@ async fn watch_run(
         }
         for outcome in monitor.take_ready() {
             record_row(
-                &outcome, config, recorder, summary, bar, quiet, &monitor, started,
+                &outcome, config, recorder, summary, bar, quiet, &monitor, started, &log,
             )?;
         }
         if monitor.resolved() >= total {
@@ -550,7 +577,7 @@ async fn watch_run(
     // the robots that did.
     for outcome in monitor.take_remaining() {
         record_row(
-            &outcome, config, recorder, summary, bar, quiet, &monitor, started,
+            &outcome, config, recorder, summary, bar, quiet, &monitor, started, &log,
         )?;
     }
     summary.wall_time_s = started.elapsed().as_secs_f64();
@@ -586,9 +613,22 @@ fn record_row(
     quiet: bool,
     monitor: &Monitor,
     started: Instant,
+    log: &NodeLog,
 ) -> Result<()> {
     let row = IterationRow::new(outcome, config);
     recorder.append(&row)?;
+    log.info(|| {
+        format!(
+            "iteration {} recorded: fitness {:.4} (pbest {:.4}), targets found {} / {}, {} of {} robots",
+            row.iteration,
+            row.new_fitness_mean,
+            row.pbest_fitness_mean,
+            row.new_targets_found,
+            row.pbest_targets_found,
+            row.robots,
+            config.world.robots
+        )
+    });
     summary.completed_iterations += 1;
     summary.complete = summary.completed_iterations == config.iterations;
     summary.wall_time_s = started.elapsed().as_secs_f64();
@@ -621,7 +661,7 @@ fn spawn_robot(
     config: &Path,
     i: usize,
     logs: &Path,
-    robot: RobotOptions,
+    robot: &RobotOptions,
 ) -> Result<Child> {
     let log = logs.join(format!("robot_{i}.log"));
     // Appended to: a robot restarted by fault injection continues its log (`--force`
@@ -641,8 +681,11 @@ fn spawn_robot(
         .arg(i.to_string())
         .arg("--neighbour-timeout-s")
         .arg(robot.neighbour_timeout_s.to_string());
-    if robot.parameter_services {
-        command.arg("--parameter-services");
+    if !robot.parameter_services {
+        command.arg("--no-parameter-services");
+    }
+    for level in robot.log.to_args() {
+        command.arg("--log-level").arg(level);
     }
     if !robot.pinned {
         command.arg("--no-pinning");
@@ -717,15 +760,7 @@ pub fn run_robot(config: &ExperimentConfig, robot_id: usize, robot: RobotOptions
     shared::on_interrupt("swarm robot", move || {
         let _ = stop_tx.send(true);
     });
-    let search =
-        plan::search_settings(config, robot_id, domain_id, robot.parameter_services, false)?;
-    let adapter = plan::adapter_settings(
-        config,
-        robot_id,
-        domain_id,
-        false,
-        robot.neighbour_timeout_s,
-    )?;
+    let (search, adapter) = robot_settings(config, robot_id, domain_id, &robot, false)?;
     // Endpoints created after the simulator's are known match at once (robot_start).
     if !robot_start::wait_for_simulator(&context, &search.namespace, Duration::from_secs(30)) {
         eprintln!(

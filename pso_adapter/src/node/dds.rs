@@ -1,12 +1,16 @@
 //! The adapter node's DDS shell: one ros2-client node `<ns>/pso_adapter`, its endpoints,
 //! and the loop that feeds [`AdapterCore`].
 
+use std::rc::Rc;
+
 use epuck_interfaces::dds::{self as shared, DdsError, WarnCounter, dds};
 use epuck_interfaces::msg::builtin_interfaces::Time;
 use epuck_interfaces::msg::epuck::{
     Observation, ParticleState, SearchParameters, UnresponsiveRobots,
 };
 use epuck_interfaces::msg::sensor_msgs::Illuminance;
+use epuck_interfaces::ros_log::NodeLog;
+use epuck_interfaces::ros_params::NodeParameters;
 use epuck_interfaces::seeds::{Stream, derive};
 use futures::StreamExt;
 use rand::SeedableRng;
@@ -55,6 +59,7 @@ pub async fn run(
 ) -> Result<Summary, DdsError> {
     let who = format!("{}/{NODE_NAME}", settings.namespace);
     let ns = settings.namespace.as_str();
+    let table = settings.ros_parameters().map_err(DdsError::Node)?;
     let mut node = context
         .new_node(
             NodeName::new(ns, NODE_NAME).map_err(dds("node name"))?,
@@ -63,6 +68,15 @@ pub async fn run(
                 .start_parameter_services(false),
         )
         .map_err(dds("create node"))?;
+    let log = Rc::new(NodeLog::new(&mut node, &who, &settings.options.ros.log)?);
+    // Every parameter is read-only: the services answer, the node never takes a change.
+    let (_parameters, _services) = NodeParameters::start(
+        &mut node,
+        table,
+        settings.options.parameter_services,
+        Rc::clone(&log),
+    )?;
+    let log = &*log;
     let qos = shared::reliable(10);
     let reader_qos = shared::input_reader(settings.options.best_effort_inputs, 10);
     let states_qos = shared::reliable_reader(STATES_DEPTH);
@@ -153,12 +167,12 @@ pub async fn run(
             match o {
                 Output::Assign(a) => {
                     if let Err(e) = assign.publish(a) {
-                        write.warn(&who, || format!("search_parameters: {e:?}"));
+                        write.warn(log, || format!("search_parameters: {e:?}"));
                     }
                 }
                 Output::Broadcast(b) => {
                     if let Err(e) = states_out.publish(b) {
-                        write.warn(&who, || format!("particle state: {e:?}"));
+                        write.warn(log, || format!("particle state: {e:?}"));
                     }
                 }
                 Output::Evaluated {
@@ -177,9 +191,9 @@ pub async fn run(
                 }
                 Output::MovedWithout { iteration, missing } => {
                     summary.incomplete_moves += 1;
-                    eprintln!(
-                        "[{who}] iteration {iteration}: moved without the states of robots {missing:?} (unresponsive or neighbour timeout)"
-                    );
+                    log.warn(|| format!(
+                        "iteration {iteration}: moved without the states of robots {missing:?} (unresponsive or neighbour timeout)"
+                    ));
                 }
             }
         }
@@ -209,7 +223,7 @@ pub async fn run(
                             }
                         }
                     }
-                    Err(e) => malformed.warn(&who, || format!("intensity dropped: {e}")),
+                    Err(e) => malformed.warn(log, || format!("intensity dropped: {e}")),
                 }
             }
             item = states.recv() => {
@@ -224,13 +238,13 @@ pub async fn run(
                         Err(e) => {
                             summary.rejected_neighbour_states += 1;
                             *summary.rejected_by_kind.entry(e.kind()).or_default() += 1;
-                            rejected.warn(&who, || format!(
+                            rejected.warn(log, || format!(
                                 "particle state of robot {} (iteration {}) rejected: {e}",
                                 m.robot_id, m.iteration
                             ));
                         }
                     },
-                    Err(e) => malformed.warn(&who, || format!("particle state dropped: {e}")),
+                    Err(e) => malformed.warn(log, || format!("particle state dropped: {e}")),
                 }
             }
             item = unresponsive_stream.next() => {
@@ -241,7 +255,7 @@ pub async fn run(
                         let outs = core.on_unresponsive(&m.robots);
                         carry_out(outs, &mut summary, &mut write);
                     }
-                    Err(e) => malformed.warn(&who, || format!("unresponsive robots dropped: {e}")),
+                    Err(e) => malformed.warn(log, || format!("unresponsive robots dropped: {e}")),
                 }
             }
         }

@@ -7,7 +7,8 @@ use clap::Parser;
 use epuck_interfaces::config::ExperimentConfig;
 use epuck_interfaces::config::args::ExperimentArgs;
 use epuck_interfaces::naming;
-use epuck_interfaces::ros_args::{RobotArgs, RosArgs};
+use epuck_interfaces::ros_args::{RobotArgs, RosArgs, RosOptions};
+use epuck_interfaces::ros_params::{self, ParameterTable};
 use serde::Serialize;
 
 use super::core::AdapterSetup;
@@ -44,6 +45,11 @@ pub struct Options {
     pub fitness_from: FitnessFrom,
     /// Read the samples best effort (for a simulator in the same participant).
     pub best_effort_inputs: bool,
+    /// Offer the ROS parameter services (12 DDS endpoints and a `/parameter_events`
+    /// writer more per node).
+    pub parameter_services: bool,
+    /// Logging and `use_sim_time` from `--ros-args`.
+    pub ros: RosOptions,
 }
 
 impl Default for Options {
@@ -53,6 +59,8 @@ impl Default for Options {
             neighbour_timeout_s: AdapterConfig::default().neighbour_timeout_s,
             fitness_from: FitnessFrom::Intensity,
             best_effort_inputs: false,
+            parameter_services: true,
+            ros: RosOptions::default(),
         }
     }
 }
@@ -88,6 +96,9 @@ pub struct Args {
     /// process; across processes early samples would be lost).
     #[arg(long)]
     pub best_effort_inputs: bool,
+    /// Do not offer the ROS parameter services (`ros2 param`: its settings, read-only).
+    #[arg(long)]
+    pub no_parameter_services: bool,
 }
 
 impl Args {
@@ -101,6 +112,8 @@ impl Args {
                 .unwrap_or(experiment.robots.neighbour_timeout_s),
             fitness_from: self.fitness_from,
             best_effort_inputs: self.best_effort_inputs,
+            parameter_services: !self.no_parameter_services,
+            ros: RosOptions::default(),
         })
     }
 }
@@ -158,7 +171,18 @@ impl Settings {
         ros.check_node_name(NODE_NAME)?;
         s.namespace = ros.namespace_or(&s.namespace);
         ros.refuse_parameters(&s.namespace, NODE_NAME, "pso_adapter_node")?;
+        s.options.ros = ros.options(&s.namespace, NODE_NAME)?;
         Ok(s)
+    }
+
+    /// The node's ROS parameters: every setting (its PSO, ranges, neighbourhood, evaluation,
+    /// seed, options), read-only: a particle cannot change its swarm, constants or clock
+    /// in the middle of a run without leaving the paper's algorithm; and `use_sim_time`.
+    pub fn ros_parameters(&self) -> Result<ParameterTable, String> {
+        let mut declared =
+            ros_params::settings_parameters(self, &["options.ros"], "pso_adapter_node")?;
+        declared.push(ros_params::use_sim_time(self.options.ros.use_sim_time));
+        ParameterTable::new(declared)
     }
 }
 
@@ -250,5 +274,31 @@ mod tests {
                 .contains("ww")
         );
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Every setting is a read-only ROS parameter with the value in force.
+    #[test]
+    fn ros_parameters_mirror_the_settings_read_only() {
+        use ros2_client::ParameterValue;
+        let s = settings(&["--robot-id", "2", "--neighbourhood", "gbest"]).unwrap();
+        let t = s.ros_parameters().unwrap();
+        assert_eq!(
+            t.value("setup.swarm_size"),
+            Some(&ParameterValue::Integer(50))
+        );
+        assert_eq!(t.value("setup.robot_id"), Some(&ParameterValue::Integer(2)));
+        assert_eq!(
+            t.value("setup.evaluation_s"),
+            Some(&ParameterValue::Double(120.0))
+        );
+        assert_eq!(
+            t.value("use_sim_time"),
+            Some(&ParameterValue::Boolean(false))
+        );
+        assert!(t.names().all(|n| t.declared(n).unwrap().read_only));
+        let e = t
+            .check("setup.pso.inertia", ParameterValue::Double(0.5))
+            .unwrap_err();
+        assert!(e.contains("read-only"), "{e}");
     }
 }
