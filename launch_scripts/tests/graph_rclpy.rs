@@ -33,8 +33,9 @@ fn expected() -> Vec<String> {
     t
 }
 
-/// Watch the graph (rclpy) while a launch with parameter services (so every search node
-/// runs a spinner, which has its own readers) holds its first step for a few seconds.
+/// Watch the graph (rclpy) while a launch (parameter services on, as by default: every node
+/// has twelve more endpoints and a `/parameter_events` writer) holds its first step for a
+/// few seconds.
 fn graph_of_a_launch(processes: &str, domain: u16) -> Value {
     require_private_netns();
     let venv = venv();
@@ -69,7 +70,6 @@ fn graph_of_a_launch(processes: &str, domain: u16) -> Value {
             "launch",
             "--processes",
             processes,
-            "--parameter-services",
             "--robots",
             &ROBOTS.to_string(),
             "--iterations",
@@ -125,10 +125,24 @@ fn assert_one_type_per_topic(graph: &Value) {
         type_of("/swarm/particle_states"),
         "epuck_interfaces/msg/ParticleState"
     );
-    // The search nodes' parameter services are in the graph too, one type each.
-    assert!(
-        services.contains_key("/epuck_0/epuck_search/set_parameters"),
-        "{services:?}"
+    // Every node's parameter services are in the graph too, one type each.
+    for node in [
+        "/epuck_sim",
+        "/epuck_0/epuck_search",
+        "/epuck_0/pso_adapter",
+    ] {
+        assert_eq!(
+            services.get(&format!("{node}/describe_parameters")),
+            Some(&serde_json::json!([
+                "rcl_interfaces/srv/DescribeParameters"
+            ])),
+            "{services:?}"
+        );
+    }
+    assert_eq!(type_of("/rosout"), "rcl_interfaces/msg/Log");
+    assert_eq!(
+        type_of("/parameter_events"),
+        "rcl_interfaces/msg/ParameterEvent"
     );
 }
 
