@@ -21,7 +21,13 @@
 //!
 //! A remote host that lists one of our `LOCALHOST` nodes in its own `ROS_STATIC_PEERS` is
 //! answered by a Jazzy node but cannot reach ours (we advertise only 127.0.0.1): stricter
-//! than Jazzy, never wider.
+//! than Jazzy, never wider. Multicast that reaches this host on another interface, joined
+//! there by another participant, is still delivered to a `LOCALHOST` participant's
+//! multicast socket (Linux's `IP_MULTICAST_ALL`), but its announcements go to the loopback
+//! only, so no remote peer learns of it and none is answered: the test
+//! `epuck_search/tests/discovery_range.rs` runs a default node beside a `LOCALHOST` one on
+//! a host with a second, multicast-capable link and checks that a peer behind that link
+//! sees the first and never the second.
 
 /// The discovery range our participants can honour.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
