@@ -573,8 +573,8 @@ where
 
 impl NodeParameters {
     /// `node`'s parameters `table`; with `serve`, its six parameter services (12 DDS
-    /// endpoints) and a `/parameter_events` writer, served by the returned task until it
-    /// is dropped. Needs a tokio `LocalSet`. `log` names the node in the services'
+    /// endpoints) and, if any parameter is writable, a `/parameter_events` writer, served by
+    /// the returned task until it is dropped. Needs a tokio `LocalSet`. `log` names the node in the services'
     /// warnings (requests that do not decode, answers that cannot be written).
     pub fn start(
         node: &mut Node,
@@ -592,16 +592,23 @@ impl NodeParameters {
             });
             return Ok((me, ServicesTask(None)));
         }
-        let topic = node
-            .create_topic(
-                &Name::new("/", "parameter_events").map_err(dds("topic name"))?,
-                ros2_client::MessageTypeName::new("rcl_interfaces", "ParameterEvent"),
-                &events_qos(),
+        // A node whose parameters are all read-only never changes one, so it has no events
+        // to publish and needs no writer for them (one endpoint less).
+        let events = if table.entries.values().any(|d| !d.read_only) {
+            let topic = node
+                .create_topic(
+                    &Name::new("/", "parameter_events").map_err(dds("topic name"))?,
+                    ros2_client::MessageTypeName::new("rcl_interfaces", "ParameterEvent"),
+                    &events_qos(),
+                )
+                .map_err(dds("create /parameter_events topic"))?;
+            Some(
+                node.create_publisher(&topic, Some(events_qos()))
+                    .map_err(dds("create /parameter_events writer"))?,
             )
-            .map_err(dds("create /parameter_events topic"))?;
-        let events = node
-            .create_publisher(&topic, Some(events_qos()))
-            .map_err(dds("create /parameter_events writer"))?;
+        } else {
+            None
+        };
         let servers = Servers {
             list: server(node, "list_parameters", "ListParameters")?,
             get: server(node, "get_parameters", "GetParameters")?,
@@ -612,7 +619,7 @@ impl NodeParameters {
         };
         let me = Rc::new(Self {
             table: RefCell::new(table),
-            events: Some(events),
+            events,
             node: fqn,
             changes: RefCell::default(),
         });

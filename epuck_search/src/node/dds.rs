@@ -84,14 +84,10 @@ fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsErr
     )?;
     let ns = &settings.namespace;
     let qos = shared::reliable(10);
+    // `observation` last: a launch starts stepping once it has its readers, and then every
+    // endpoint of the node exists (the fields are evaluated in this order).
     Ok(Endpoints {
         cmd_vel: shared::publisher(&mut node, ns, "cmd_vel", &qos)?,
-        observation: shared::subscription(
-            &mut node,
-            ns,
-            "observation",
-            &shared::input_reader(settings.options.best_effort_inputs, 10),
-        )?,
         assignments: match settings.options.source {
             ParameterSource::Adapter => Some(shared::subscription(
                 &mut node,
@@ -101,6 +97,12 @@ fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsErr
             )?),
             ParameterSource::Fixed => None,
         },
+        observation: shared::subscription(
+            &mut node,
+            ns,
+            "observation",
+            &shared::input_reader(settings.options.best_effort_inputs, 10),
+        )?,
         parameters,
         _services: services,
         log,

@@ -16,30 +16,52 @@ use std::time::{Duration, Instant};
 
 use ros2_client::Context;
 
-/// How often the discovery database is looked at while waiting.
+/// How often the participant's discovery events are looked at while waiting.
 const POLL: Duration = Duration::from_millis(25);
+/// How often the whole discovery database is searched besides (in case an event was
+/// dropped: rustdds drops status events while its channel is full).
+const FULL_SCAN: Duration = Duration::from_secs(1);
 
 /// Wait (at most `timeout`) until `context`'s participant has discovered a writer of
 /// `<namespace>/observation` and a reader of `<namespace>/cmd_vel` (the simulator's).
 /// Returns whether they were found; the caller goes on either way (a robot started
 /// without a simulator simply waits for it as before).
+///
+/// The participant's discovery events are read as they come, and the database is searched
+/// only once a second: `discovered_writers()` copies every remote endpoint, thousands with
+/// the nodes' parameter services, and 50 robot processes doing that every 25 ms were the
+/// largest cost of a per-robot launch's start (BENCHMARKS.md, "Parameter services and
+/// /rosout").
 pub fn wait_for_simulator(context: &Context, namespace: &str, timeout: Duration) -> bool {
+    use ros2_client::dds::rustdds::{DomainParticipantStatusEvent as Event, StatusEvented};
     let observation = format!("rt{namespace}/observation");
     let cmd_vel = format!("rt{namespace}/cmd_vel");
     let dp = context.domain_participant();
+    let events = dp.status_listener();
     let deadline = Instant::now() + timeout;
     let (mut writer, mut reader) = (false, false);
+    let mut next_scan = Instant::now();
     loop {
-        writer = writer
-            || dp
-                .discovered_writers()
-                .iter()
-                .any(|w| w.publication_topic_data.topic_name == observation);
-        reader = reader
-            || dp
-                .discovered_readers()
-                .iter()
-                .any(|r| *r.subscription_topic_data.topic_name() == cmd_vel);
+        while let Some(event) = events.try_recv_status() {
+            match event {
+                Event::WriterDetected { writer: w } => writer |= w.topic_name == observation,
+                Event::ReaderDetected { reader: r } => reader |= r.topic_name == cmd_vel,
+                _ => {}
+            }
+        }
+        if Instant::now() >= next_scan {
+            next_scan = Instant::now() + FULL_SCAN;
+            writer = writer
+                || dp
+                    .discovered_writers()
+                    .iter()
+                    .any(|w| w.publication_topic_data.topic_name == observation);
+            reader = reader
+                || dp
+                    .discovered_readers()
+                    .iter()
+                    .any(|r| *r.subscription_topic_data.topic_name() == cmd_vel);
+        }
         if writer && reader {
             return true;
         }

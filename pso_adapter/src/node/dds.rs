@@ -80,8 +80,24 @@ pub async fn run(
     let qos = shared::reliable(10);
     let reader_qos = shared::input_reader(settings.options.best_effort_inputs, 10);
     let states_qos = shared::reliable_reader(STATES_DEPTH);
+    let assign: Publisher<SearchParameters> =
+        shared::publisher(&mut node, ns, "search_parameters", &shared::latched())?;
+    let (topic_ns, topic_base) = NEIGHBOURHOOD_TOPIC;
+    let states_out: Publisher<ParticleState> =
+        shared::publisher(&mut node, topic_ns, topic_base, &qos)?;
+    let states_in =
+        shared::subscription::<ParticleState>(&mut node, topic_ns, topic_base, &states_qos)?;
+    let (gone_ns, gone_base) = UNRESPONSIVE_TOPIC;
+    let unresponsive = shared::subscription::<UnresponsiveRobots>(
+        &mut node,
+        gone_ns,
+        gone_base,
+        &shared::latched(),
+    )?;
     type Samples<'a> =
         std::pin::Pin<Box<dyn futures::Stream<Item = Result<(Time, f64), String>> + 'a>>;
+    // The samples' reader last: a launch starts stepping once it exists, and then every
+    // endpoint of the node does.
     let (intensity, observation) = match settings.options.fitness_from {
         FitnessFrom::Intensity => (
             Some(shared::subscription::<Illuminance>(
@@ -102,20 +118,6 @@ pub async fn run(
             )?),
         ),
     };
-    let assign: Publisher<SearchParameters> =
-        shared::publisher(&mut node, ns, "search_parameters", &shared::latched())?;
-    let (topic_ns, topic_base) = NEIGHBOURHOOD_TOPIC;
-    let states_out: Publisher<ParticleState> =
-        shared::publisher(&mut node, topic_ns, topic_base, &qos)?;
-    let states_in =
-        shared::subscription::<ParticleState>(&mut node, topic_ns, topic_base, &states_qos)?;
-    let (gone_ns, gone_base) = UNRESPONSIVE_TOPIC;
-    let unresponsive = shared::subscription::<UnresponsiveRobots>(
-        &mut node,
-        gone_ns,
-        gone_base,
-        &shared::latched(),
-    )?;
     let mut unresponsive_stream = Box::pin(unresponsive.async_stream());
 
     let rng = Pcg64Mcg::seed_from_u64(derive(
