@@ -19,6 +19,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context as _, Result, bail};
 use epuck_interfaces::dds as shared;
 use epuck_interfaces::msg::epuck::{ParticleState, SwarmStatus, UnresponsiveRobots};
+use epuck_interfaces::ros_log::{LogSettings, NodeLog};
 use futures::StreamExt;
 use indicatif::ProgressBar;
 use ros2_client::{Context, NodeName, NodeOptions};
@@ -59,10 +60,13 @@ pub struct LaunchOptions {
 }
 
 /// How every robot's nodes run, in this process or in one of their own.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RobotOptions {
-    /// Search nodes offer the ROS parameter services.
+    /// Every node (simulator, search nodes, adapters) offers the ROS parameter services.
     pub parameter_services: bool,
+    /// Every node's logging (`--log-level`); the launcher's own node logs to `/rosout` at
+    /// the same levels.
+    pub log: LogSettings,
     /// Sim seconds an adapter waits for its neighbours' states before it moves without.
     pub neighbour_timeout_s: f64,
     /// A process per robot: pinned to one CPU (round robin) and under `SCHED_BATCH`
@@ -145,7 +149,7 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
     // Everything that can refuse the run comes before the output directory is made, so a
     // refused start leaves nothing behind (no directory that then needs --force).
     let one_process = options.processes == Processes::One;
-    let mut sim_settings = plan::sim_settings(config, domain_id, options.stepping, one_process)?;
+    let sim_settings = plan::sim_settings(config, domain_id, options.stepping, one_process)?;
     if let Some(r) = &options.record
         && r.dir.exists()
         && std::fs::read_dir(&r.dir).is_ok_and(|mut d| d.next().is_some())
@@ -169,6 +173,9 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
         ),
         None => None,
     };
+    let mut sim_settings = sim_settings;
+    sim_settings.options.parameter_services = options.robot.parameter_services;
+    sim_settings.options.ros.log = options.robot.log.clone();
     let context = epuck_interfaces::dds::new_context(domain_id)?;
     let mut recorder = RunRecorder::create(&options.out, config, options.force)?;
     let n = config.world.robots;
@@ -243,19 +250,37 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
         let logs = options.out.join("logs");
         std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
     }
-    local.block_on(&runtime, async { (0..n).try_for_each(|i| robots.start(i)) })?;
-    // The robots' processes write their topics over DDS: read them into the bag here.
-    let bag_readers = match (&bag, options.processes) {
-        (Some(bag), Processes::PerRobot) => {
+    // What the recorder reads over DDS: a robot process's topics, and every node's /rosout
+    // and /parameter_events (rare, and written by ros2-client's own writers). Made before the
+    // robots start, so their writers match these readers as they match the simulator's.
+    let bag_readers = match &bag {
+        Some(bag) => {
             let mut readers = DdsReaders::new(&context, 100).map_err(anyhow::Error::msg)?;
             let handle = bag.handle();
-            for t in crate::recording::topics::robot_topics(
-                &format!("/{}", epuck_interfaces::naming::DEFAULT_PREFIX),
-                n,
-            ) {
-                let (reliable, latched) = (t.qos.is_reliable(), t.qos.is_transient_local());
-                match readers.subscribe(&t.name, &t.ros_type, reliable, latched, &handle) {
-                    Err(e) if e != "not selected" => bail!("recording {}: {e}", t.name),
+            let mut topics = vec![
+                (
+                    "/rosout".to_string(),
+                    "rcl_interfaces/msg/Log".to_string(),
+                    true,
+                    true,
+                ),
+                (
+                    "/parameter_events".to_string(),
+                    "rcl_interfaces/msg/ParameterEvent".to_string(),
+                    true,
+                    false,
+                ),
+            ];
+            if options.processes == Processes::PerRobot {
+                let prefix = format!("/{}", epuck_interfaces::naming::DEFAULT_PREFIX);
+                for t in crate::recording::topics::robot_topics(&prefix, n) {
+                    let (reliable, latched) = (t.qos.is_reliable(), t.qos.is_transient_local());
+                    topics.push((t.name, t.ros_type, reliable, latched));
+                }
+            }
+            for (name, ros_type, reliable, latched) in topics {
+                match readers.subscribe(&name, &ros_type, reliable, latched, &handle) {
+                    Err(e) if e != "not selected" => bail!("recording {name}: {e}"),
                     _ => {}
                 }
             }
@@ -274,8 +299,9 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
                 readers
             }))
         }
-        _ => None,
+        None => None,
     };
+    local.block_on(&runtime, async { (0..n).try_for_each(|i| robots.start(i)) })?;
 
     let bar = crate::experiment::iterations_bar(config.iterations, options.quiet);
     bar.set_message("waiting for every robot to connect");
@@ -423,6 +449,25 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
     Ok(report)
 }
 
+/// Robot `i`'s search node and adapter as the launch runs them: the plan's settings with
+/// the launch's parameter services and logging. `one_process`: in the simulator's
+/// participant.
+fn robot_settings(
+    config: &ExperimentConfig,
+    i: usize,
+    domain_id: u16,
+    robot: &RobotOptions,
+    one_process: bool,
+) -> Result<(epuck_search::node::Settings, pso_adapter::node::Settings)> {
+    let mut s = plan::search_settings(config, i, domain_id, robot.parameter_services, one_process)?;
+    s.options.ros.log = robot.log.clone();
+    let mut a =
+        plan::adapter_settings(config, i, domain_id, one_process, robot.neighbour_timeout_s)?;
+    a.options.parameter_services = robot.parameter_services;
+    a.options.ros.log = robot.log.clone();
+    Ok((s, a))
+}
+
 /// The simulator node's thread and what it returns.
 type SimThread = std::thread::JoinHandle<Result<epuck_sim::node::Summary, shared::DdsError>>;
 
@@ -452,20 +497,8 @@ impl RobotNodes<'_> {
         let o = self.options;
         match o.processes {
             Processes::One => {
-                let mut s = plan::search_settings(
-                    self.config,
-                    i,
-                    self.domain_id,
-                    o.robot.parameter_services,
-                    true,
-                )?;
-                let mut a = plan::adapter_settings(
-                    self.config,
-                    i,
-                    self.domain_id,
-                    true,
-                    o.robot.neighbour_timeout_s,
-                )?;
+                let (mut s, mut a) =
+                    robot_settings(self.config, i, self.domain_id, &o.robot, true)?;
                 s.tap.clone_from(&self.tap);
                 a.tap.clone_from(&self.tap);
                 let search = tokio::task::spawn_local(epuck_search::node::dds::run(
@@ -486,7 +519,7 @@ impl RobotNodes<'_> {
                 let exe = std::env::current_exe().context("locating the swarm executable")?;
                 let config_file = o.out.join(RunRecorder::CONFIG_TOML);
                 let logs = o.out.join("logs");
-                self.children[i] = Some(spawn_robot(&exe, &config_file, i, &logs, o.robot)?);
+                self.children[i] = Some(spawn_robot(&exe, &config_file, i, &logs, &o.robot)?);
             }
         }
         Ok(())
@@ -551,6 +584,16 @@ async fn watch_run(
                 .start_parameter_services(false),
         )
         .map_err(|e| anyhow::anyhow!("create node: {e:?}"))?;
+    // To /rosout only: the launcher's own terminal lines (above the progress bar) stay as
+    // they are.
+    let log = NodeLog::new(
+        &mut node,
+        "swarm launch",
+        &LogSettings {
+            console: false,
+            ..robots.options.robot.log.clone()
+        },
+    )?;
     let qos = shared::reliable_reader(64);
     let status = shared::subscription::<SwarmStatus>(&mut node, "/swarm", "status", &qos)?;
     let (ns, base) = pso_adapter::node::NEIGHBOURHOOD_TOPIC;
@@ -597,8 +640,12 @@ async fn watch_run(
                 Some(Ok((m, _))) => {
                     if let Err(e) = monitor.on_state(&m) {
                         *ignored.entry(e.kind()).or_default() += 1;
-                        if ignored.values().sum::<u64>() <= 10 {
+                        let n = ignored.values().sum::<u64>();
+                        if n <= 10 {
                             println_above(bar, format!("swarm launch: particle state ignored: {e}"));
+                        }
+                        if shared::WarnCounter::logs(n) {
+                            log.warn(|| format!("particle state ignored ({n} so far): {e}"));
                         }
                     }
                 }
@@ -629,7 +676,7 @@ async fn watch_run(
         }
         for outcome in monitor.take_ready() {
             record_row(
-                &outcome, config, recorder, summary, bar, quiet, &monitor, started,
+                &outcome, config, recorder, summary, bar, quiet, &monitor, started, &log,
             )?;
         }
         if monitor.resolved() >= total {
@@ -640,7 +687,7 @@ async fn watch_run(
     // the robots that did.
     for outcome in monitor.take_remaining() {
         record_row(
-            &outcome, config, recorder, summary, bar, quiet, &monitor, started,
+            &outcome, config, recorder, summary, bar, quiet, &monitor, started, &log,
         )?;
     }
     summary.wall_time_s = started.elapsed().as_secs_f64();
@@ -676,9 +723,22 @@ fn record_row(
     quiet: bool,
     monitor: &Monitor,
     started: Instant,
+    log: &NodeLog,
 ) -> Result<()> {
     let row = IterationRow::new(outcome, config);
     recorder.append(&row)?;
+    log.info(|| {
+        format!(
+            "iteration {} recorded: fitness {:.4} (pbest {:.4}), targets found {} / {}, {} of {} robots",
+            row.iteration,
+            row.new_fitness_mean,
+            row.pbest_fitness_mean,
+            row.new_targets_found,
+            row.pbest_targets_found,
+            row.robots,
+            config.world.robots
+        )
+    });
     summary.completed_iterations += 1;
     summary.complete = summary.completed_iterations == config.iterations;
     summary.wall_time_s = started.elapsed().as_secs_f64();
@@ -711,7 +771,7 @@ fn spawn_robot(
     config: &Path,
     i: usize,
     logs: &Path,
-    robot: RobotOptions,
+    robot: &RobotOptions,
 ) -> Result<Child> {
     let log = logs.join(format!("robot_{i}.log"));
     // Appended to: a robot restarted by fault injection continues its log (`--force`
@@ -731,8 +791,11 @@ fn spawn_robot(
         .arg(i.to_string())
         .arg("--neighbour-timeout-s")
         .arg(robot.neighbour_timeout_s.to_string());
-    if robot.parameter_services {
-        command.arg("--parameter-services");
+    if !robot.parameter_services {
+        command.arg("--no-parameter-services");
+    }
+    for level in robot.log.to_args() {
+        command.arg("--log-level").arg(level);
     }
     if !robot.pinned {
         command.arg("--no-pinning");
@@ -807,15 +870,7 @@ pub fn run_robot(config: &ExperimentConfig, robot_id: usize, robot: RobotOptions
     shared::on_interrupt("swarm robot", move || {
         let _ = stop_tx.send(true);
     });
-    let search =
-        plan::search_settings(config, robot_id, domain_id, robot.parameter_services, false)?;
-    let adapter = plan::adapter_settings(
-        config,
-        robot_id,
-        domain_id,
-        false,
-        robot.neighbour_timeout_s,
-    )?;
+    let (search, adapter) = robot_settings(config, robot_id, domain_id, &robot, false)?;
     // Endpoints created after the simulator's are known match at once (robot_start).
     if !robot_start::wait_for_simulator(&context, &search.namespace, Duration::from_secs(30)) {
         eprintln!(
