@@ -525,14 +525,29 @@ fn a_replayed_bag_is_heard_by_rclpy_with_the_recorded_counts_and_order() {
     assert!(status.success(), "replay_echo.py: {status}\n{rest}");
     let heard: Value = serde_json::from_str(rest.trim()).expect("echo's JSON");
 
+    assert_eq!(
+        summary["unacknowledged_at_end"],
+        serde_json::json!([]),
+        "every reader acknowledged"
+    );
     let recorded = messages(&bag, u64::MAX);
     for (name, ty) in topics {
         let want = &recorded[name];
         let got = &heard[name];
+        let heard_stamps: Vec<u64> = got["stamps_ns"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|v| v.as_u64())
+            .collect();
         assert_eq!(
             got["count"].as_u64(),
             Some(want.len() as u64),
-            "{name}: heard vs recorded"
+            "{name}: heard vs recorded; recorded stamps not heard: {:?}",
+            want.iter()
+                .map(|m| m.publish_ns)
+                .filter(|t| !heard_stamps.contains(t))
+                .collect::<Vec<_>>()
         );
         assert_eq!(
             summary["topics"][name].as_u64(),

@@ -20,29 +20,36 @@ use std::time::{Duration, Instant};
 use epuck_interfaces::bag::{BagMessage, BagReader};
 use epuck_interfaces::msg::builtin_interfaces::Time;
 use epuck_interfaces::msg::rosgraph_msgs::Clock;
+use ros2_client::dds::rustdds::{self, QosPolicies, RepresentationIdentifier, TopicKind, no_key};
 use ros2_client::qos::{Durability, History, Liveliness, Reliability, WhenFull};
 use ros2_client::{
-    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, QosProfile, WriteError,
+    Context, MessageTypeName, Name, NodeName, NodeOptions, Publisher, QosProfile, WriteError,
 };
 use serde::Serialize;
-use serde::ser::SerializeTuple;
 
 use super::topics::TopicFilter;
 
-/// A CDR body written verbatim: a tuple of bytes, which the CDR serializer writes with no
-/// length and no padding (bytes align to 1), behind the little-endian encapsulation header
-/// rustdds puts first.
+/// A recorded CDR body (after the encapsulation header), written as it is.
+#[derive(Debug)]
 pub struct RawBody(pub Vec<u8>);
 
-impl Serialize for RawBody {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let mut t = s.serialize_tuple(self.0.len())?;
-        for b in &self.0 {
-            t.serialize_element(b)?;
-        }
-        t.end()
+/// rustdds adapter that writes a [`RawBody`] verbatim behind a little-endian CDR
+/// encapsulation header (a big-endian recording is refused before it gets here).
+pub struct RawLittleEndian;
+
+impl no_key::SerializerAdapter<RawBody> for RawLittleEndian {
+    type Error = std::convert::Infallible;
+
+    fn output_encoding() -> RepresentationIdentifier {
+        RepresentationIdentifier::CDR_LE
+    }
+
+    fn to_bytes(value: &RawBody) -> Result<rustdds::bytes::Bytes, Self::Error> {
+        Ok(rustdds::bytes::Bytes::copy_from_slice(&value.0))
     }
 }
+
+type RawWriter = no_key::DataWriter<RawBody, RawLittleEndian>;
 
 /// How fast to play.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -82,6 +89,8 @@ pub struct ReplaySummary {
     pub out_of_order: u64,
     /// `/clock` messages made from log times (a bag without `/clock`).
     pub clocks_made: u64,
+    /// Topics whose readers had not acknowledged everything when the replay ended.
+    pub unacknowledged_at_end: Vec<String>,
 }
 
 /// Why a replay failed.
@@ -103,8 +112,8 @@ fn dds<E: std::fmt::Debug>(what: &'static str) -> impl Fn(E) -> ReplayError {
 /// order only up to the recorder's batches.
 const REORDER_WINDOW: usize = 1 << 14;
 
-/// How long the writers are kept after the last message.
-const LINGER: Duration = Duration::from_millis(500);
+/// How long a writer waits for its readers' acknowledgements after the last message.
+const LINGER: Duration = Duration::from_secs(5);
 
 /// The QoS to replay a topic with: the recorded writers' (the first profile), reliable
 /// writers waiting for readers' acknowledgements.
@@ -144,8 +153,12 @@ fn topic_name(name: &str) -> Result<Name, String> {
     Name::new(if ns.is_empty() { "/" } else { ns }, base).map_err(|e| format!("{name}: {e:?}"))
 }
 
+/// A replayed topic's writer. Made with rustdds directly: a raw adapter writes the
+/// recorded bytes as they are, and the end of a replay can wait for every reader's
+/// acknowledgements (ros2-client's publisher offers neither). ros2-client's graph
+/// information therefore does not name `/swarm_replay` as these writers' node.
 struct Writer {
-    publisher: Publisher<RawBody>,
+    writer: RawWriter,
     name: String,
 }
 
@@ -163,6 +176,10 @@ pub async fn replay(
             NodeOptions::new().enable_rosout(false),
         )
         .map_err(dds("create node"))?;
+    let participant = context.domain_participant();
+    let dds_publisher = participant
+        .create_publisher(&rustdds::QosPolicyBuilder::new().build())
+        .map_err(dds("create publisher"))?;
     let mut summary = ReplaySummary::default();
     let mut writers: BTreeMap<String, Writer> = BTreeMap::new();
     let mut has_clock = false;
@@ -178,25 +195,27 @@ pub async fn replay(
             );
             continue;
         };
-        let name = match topic_name(&m.name) {
-            Ok(n) => n,
-            Err(e) => {
-                summary.skipped.insert(m.name.clone(), e);
-                continue;
-            }
-        };
-        let qos = replay_qos(m.offered_qos_profiles.first());
-        let topic = node
-            .create_topic(&name, MessageTypeName::new(pkg, ty), &qos)
+        if let Err(e) = topic_name(&m.name) {
+            summary.skipped.insert(m.name.clone(), e);
+            continue;
+        }
+        let qos = QosPolicies::from(replay_qos(m.offered_qos_profiles.first()));
+        let topic = participant
+            .create_topic(
+                format!("rt{}", m.name),
+                format!("{pkg}::msg::dds_::{ty}_"),
+                &qos,
+                TopicKind::NoKey,
+            )
             .map_err(dds("create topic"))?;
-        let publisher = node
-            .create_publisher(&topic, Some(qos))
-            .map_err(dds("create publisher"))?;
+        let writer = dds_publisher
+            .create_datawriter_no_key::<RawBody, RawLittleEndian>(&topic, Some(qos))
+            .map_err(dds("create writer"))?;
         has_clock |= m.name == "/clock";
         writers.insert(
             m.name.clone(),
             Writer {
-                publisher,
+                writer,
                 name: m.name.clone(),
             },
         );
@@ -231,7 +250,7 @@ pub async fn replay(
                 .map_err(dds("create publisher"))?,
         )
     };
-    wait_for_readers(context, &node, &writers, options, &stop).await;
+    wait_for_readers(context, &writers, options, &stop).await;
     if *stop.borrow() {
         return Ok(summary);
     }
@@ -327,16 +346,45 @@ pub async fn replay(
                 continue;
             }
         };
-        publish_patiently(&w.publisher, RawBody(body), &mut summary)?;
+        write_patiently(&w.writer, RawBody(body), &mut summary)?;
         summary.messages += 1;
         *summary.topics.entry(w.name.clone()).or_default() += 1;
         summary.recorded_s = (t - first) as f64 / 1e9;
     }
     summary.wall_s = started.elapsed().as_secs_f64();
-    // A reliable writer dropped at once can lose its last samples for readers in other
-    // processes that have not acknowledged them yet.
-    tokio::time::sleep(LINGER).await;
+    // Every reliable reader has what was written before the writers go (at most
+    // LINGER per writer).
+    for w in writers.values() {
+        if let Ok(false) = w.writer.wait_for_acknowledgments(LINGER) {
+            summary.unacknowledged_at_end.push(w.name.clone());
+        }
+    }
+    drop(node);
     Ok(summary)
+}
+
+/// [`publish_patiently`] for a raw writer.
+fn write_patiently(
+    writer: &RawWriter,
+    mut message: RawBody,
+    summary: &mut ReplaySummary,
+) -> Result<(), ReplayError> {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        match writer.write(message, None) {
+            Ok(()) => return Ok(()),
+            Err(rustdds::dds::result::WriteError::WouldBlock { data }) => {
+                summary.waits_for_readers += 1;
+                if Instant::now() >= deadline {
+                    return Err(ReplayError::Refused(
+                        "a reader has not acknowledged anything for a minute".into(),
+                    ));
+                }
+                message = data;
+            }
+            Err(e) => return Err(ReplayError::Dds(format!("write: {e:?}"))),
+        }
+    }
 }
 
 /// Publish, waiting while the send window is full of unacknowledged samples (each wait
@@ -365,12 +413,11 @@ fn publish_patiently<M: Serialize>(
     }
 }
 
-/// Wait for `--wait-for-readers` readers on every topic. Readers in other participants are
-/// counted from the participant's discovery database (ros2-client's matched counts miss
-/// some under bursts of discovery), readers of our own participant from ros2-client's.
+/// Wait for `--wait-for-readers` readers on every topic, counted from the participant's
+/// discovery database (readers in other participants), then a moment for the writers to
+/// match them.
 async fn wait_for_readers(
     context: &Context,
-    node: &Node,
     writers: &BTreeMap<String, Writer>,
     options: &ReplayOptions,
     stop: &tokio::sync::watch::Receiver<bool>,
@@ -381,11 +428,10 @@ async fn wait_for_readers(
             let discovered = context.domain_participant().discovered_readers();
             let readers = |w: &Writer| {
                 let dds_name = format!("rt{}", w.name);
-                let remote = discovered
+                discovered
                     .iter()
                     .filter(|r| r.subscription_topic_data.topic_name() == &dds_name)
-                    .count();
-                remote.max(w.publisher.get_subscription_count(node))
+                    .count()
             };
             let missing: Vec<&str> = writers
                 .values()
@@ -393,6 +439,8 @@ async fn wait_for_readers(
                 .map(|w| w.name.as_str())
                 .collect();
             if missing.is_empty() || *stop.borrow() {
+                // Discovery fills the database before the writers' event loop matches.
+                tokio::time::sleep(Duration::from_millis(200)).await;
                 break;
             }
             if Instant::now() >= deadline {

@@ -389,7 +389,10 @@ impl Watcher for BagRecorder {
                     StepTopic::Status => "/swarm/status",
                     _ => "/swarm/markers",
                 };
-                if let Err(e) = bytes.and_then(|b| w.write(self.topics[name], t_ns, t_ns, &b)) {
+                if let Err(e) = bytes
+                    .map_err(epuck_interfaces::bag::BagError::from)
+                    .and_then(|b| w.write(self.topics[name], t_ns, t_ns, &b))
+                {
                     failed.get_or_insert(e);
                 }
             },
@@ -406,6 +409,10 @@ impl Watcher for BagRecorder {
 
     fn end(&mut self, _world: &World, _result: Option<&Evaluation>) -> Result<(), WatchError> {
         Ok(())
+    }
+
+    fn finish(&mut self) -> Result<String, WatchError> {
+        Ok(String::new())
     }
 }
 
