@@ -40,6 +40,20 @@ impl Drop for Veth {
     }
 }
 
+/// Waits until process `pid` has left this namespace (`unshare -n` has run): moving the
+/// link to it before then leaves the link here, and host B waits for it in vain (seen on a
+/// loaded CI machine: "Cannot find device hostB0").
+fn wait_for_own_netns(pid: u32) {
+    let ours = std::fs::read_link("/proc/self/ns/net").expect("read own netns");
+    for _ in 0..400 {
+        match std::fs::read_link(format!("/proc/{pid}/ns/net")) {
+            Ok(theirs) if theirs != ours => return,
+            _ => std::thread::sleep(Duration::from_millis(25)),
+        }
+    }
+    panic!("host B (pid {pid}) did not enter a network namespace of its own within 10 s");
+}
+
 fn search_node(robot: &str, env: &[(&str, &str)]) -> Child {
     let mut c = Command::new(env!("CARGO_BIN_EXE_epuck_search_node"));
     c.args(["--robot-id", robot, "--parameter-source", "fixed"])
@@ -67,7 +81,7 @@ fn localhost_nodes_are_seen_on_their_own_host_only() {
     // Host B: a namespace of its own; once its end of the pair has arrived, rclpy watches.
     let setup_b = format!(
         "ip link set lo up && ip link set lo multicast on && \
-         for i in $(seq 200); do ip link show {LINK_B} >/dev/null 2>&1 && break; sleep 0.05; done && \
+         for i in $(seq 600); do ip link show {LINK_B} >/dev/null 2>&1 && break; sleep 0.05; done && \
          ip addr add 10.77.0.2/24 dev {LINK_B} && ip link set {LINK_B} multicast on && \
          ip link set {LINK_B} up && ip route add 224.0.0.0/4 dev {LINK_B} && exec \"$@\""
     );
@@ -83,6 +97,7 @@ fn localhost_nodes_are_seen_on_their_own_host_only() {
         .stderr(Stdio::piped())
         .spawn()
         .expect("start host B");
+    wait_for_own_netns(host_b.id());
     ip(&["link", "set", LINK_B, "netns", &host_b.id().to_string()]);
     ip(&["addr", "add", "10.77.0.1/24", "dev", LINK_A]);
     ip(&["link", "set", LINK_A, "multicast", "on"]);
