@@ -119,6 +119,31 @@ pub fn subscription<M: RosMessageType + DeserializeOwned + 'static>(
         .map_err(dds("create subscription"))
 }
 
+/// A node of ours: ros2-client's own `/rosout` writer and parameter services off (ours are
+/// [`crate::ros_log`] and [`crate::ros_params`]), and the graph's `ros_discovery_info` not
+/// broadcast for every endpoint the node goes on to create: call [`announce`] once they
+/// all exist. Each broadcast carries every node and endpoint of the participant, so one
+/// per endpoint made a launch's start quadratic in its endpoints (BENCHMARKS.md,
+/// "Parameter services and /rosout"; the ros2-client patch in
+/// `third_party/ros2-client/PATCHED.md`).
+pub fn node(context: &ros2_client::Context, namespace: &str, name: &str) -> Result<Node, DdsError> {
+    let mut node = context
+        .new_node(
+            ros2_client::NodeName::new(namespace, name).map_err(dds("node name"))?,
+            ros2_client::NodeOptions::new()
+                .enable_rosout(false)
+                .start_parameter_services(false),
+        )
+        .map_err(dds("create node"))?;
+    node.suppress_node_info_updates(true);
+    Ok(node)
+}
+
+/// Tell the ROS 2 graph about every endpoint `node` ([`node`]) has created so far, at once.
+pub fn announce(node: &mut Node) {
+    node.suppress_node_info_updates(false);
+}
+
 /// Rate-limited warnings (a stranger's flood must not flood the log): the first `LIMIT` of
 /// a kind are logged, then every `EVERY`-th with the count so far; all are counted.
 #[derive(Debug, Clone, Default)]

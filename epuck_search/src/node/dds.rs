@@ -4,7 +4,7 @@
 
 use std::rc::Rc;
 
-use epuck_interfaces::dds::{self as shared, DdsError, WarnCounter, dds};
+use epuck_interfaces::dds::{self as shared, DdsError, WarnCounter};
 use epuck_interfaces::msg::epuck::{Observation, SearchParameters};
 use epuck_interfaces::msg::geometry_msgs::Twist;
 use epuck_interfaces::robot::VelocityCommand;
@@ -14,7 +14,7 @@ use epuck_interfaces::seeds::{Stream, derive};
 use futures::StreamExt;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
-use ros2_client::{Context, NodeName, NodeOptions, ParameterValue, Publisher};
+use ros2_client::{Context, ParameterValue, Publisher};
 use serde::Serialize;
 use tokio::sync::watch;
 
@@ -67,14 +67,7 @@ struct Endpoints {
 fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsError> {
     let who = format!("{}/{NODE_NAME}", settings.namespace);
     let table = settings.ros_parameters().map_err(DdsError::Node)?;
-    let mut node = context
-        .new_node(
-            NodeName::new(&settings.namespace, NODE_NAME).map_err(dds("node name"))?,
-            NodeOptions::new()
-                .enable_rosout(false)
-                .start_parameter_services(false),
-        )
-        .map_err(dds("create node"))?;
+    let mut node = shared::node(context, &settings.namespace, NODE_NAME)?;
     let log = Rc::new(NodeLog::new(&mut node, &who, &settings.options.ros.log)?);
     let (parameters, services) = NodeParameters::start(
         &mut node,
@@ -84,25 +77,29 @@ fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsErr
     )?;
     let ns = &settings.namespace;
     let qos = shared::reliable(10);
-    // `observation` last: a launch starts stepping once it has its readers, and then every
-    // endpoint of the node exists (the fields are evaluated in this order).
-    Ok(Endpoints {
-        cmd_vel: shared::publisher(&mut node, ns, "cmd_vel", &qos)?,
-        assignments: match settings.options.source {
-            ParameterSource::Adapter => Some(shared::subscription(
-                &mut node,
-                ns,
-                "search_parameters",
-                &shared::latched(),
-            )?),
-            ParameterSource::Fixed => None,
-        },
-        observation: shared::subscription(
+    let cmd_vel = shared::publisher(&mut node, ns, "cmd_vel", &qos)?;
+    let assignments = match settings.options.source {
+        ParameterSource::Adapter => Some(shared::subscription(
             &mut node,
             ns,
-            "observation",
-            &shared::input_reader(settings.options.best_effort_inputs, 10),
-        )?,
+            "search_parameters",
+            &shared::latched(),
+        )?),
+        ParameterSource::Fixed => None,
+    };
+    // `observation` last: a launch starts stepping once it has its readers, and then every
+    // endpoint of the node exists.
+    let observation = shared::subscription(
+        &mut node,
+        ns,
+        "observation",
+        &shared::input_reader(settings.options.best_effort_inputs, 10),
+    )?;
+    shared::announce(&mut node);
+    Ok(Endpoints {
+        cmd_vel,
+        assignments,
+        observation,
         parameters,
         _services: services,
         log,

@@ -25,10 +25,7 @@ use epuck_interfaces::robot::PROXIMITY_SENSORS;
 use epuck_interfaces::ros_log::NodeLog;
 use epuck_interfaces::ros_params::{NodeParameters, ServicesTask};
 use futures::stream::{SelectAll, Stream, StreamExt};
-use ros2_client::{
-    Context, MessageInfo, Node, NodeName, NodeOptions, Publisher, QosProfile, ReadResult,
-    Subscription,
-};
+use ros2_client::{Context, MessageInfo, Node, Publisher, QosProfile, ReadResult, Subscription};
 use tokio::sync::watch;
 
 use super::core::convert::{self, IrInverse, RobotFrames};
@@ -106,14 +103,7 @@ struct Endpoints {
 
 fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsError> {
     let table = settings.ros_parameters().map_err(DdsError::Node)?;
-    let mut node = context
-        .new_node(
-            NodeName::new("/", NODE_NAME).map_err(dds("node name"))?,
-            NodeOptions::new()
-                .enable_rosout(false)
-                .start_parameter_services(false),
-        )
-        .map_err(dds("create node"))?;
+    let mut node = shared::node(context, "/", NODE_NAME)?;
     let log = Rc::new(NodeLog::new(
         &mut node,
         NODE_NAME,
@@ -154,6 +144,7 @@ fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsErr
             cmd_vel: shared::subscription(&mut node, &ns, "cmd_vel", &cmd_qos)?,
         });
     }
+    shared::announce(&mut node);
     Ok(Endpoints {
         node,
         clock,

@@ -3,7 +3,7 @@
 
 use std::rc::Rc;
 
-use epuck_interfaces::dds::{self as shared, DdsError, WarnCounter, dds};
+use epuck_interfaces::dds::{self as shared, DdsError, WarnCounter};
 use epuck_interfaces::msg::epuck::{Observation, RelativeLocalisation};
 use epuck_interfaces::msg::nav_msgs::Odometry;
 use epuck_interfaces::msg::sensor_msgs::{Illuminance, Range};
@@ -12,7 +12,7 @@ use epuck_interfaces::robot::PROXIMITY_SENSORS;
 use epuck_interfaces::ros_log::NodeLog;
 use epuck_interfaces::ros_params::NodeParameters;
 use futures::StreamExt;
-use ros2_client::{Context, NodeName, NodeOptions, ParameterValue};
+use ros2_client::{Context, ParameterValue};
 use serde::Serialize;
 use tokio::sync::watch;
 
@@ -62,14 +62,7 @@ pub async fn run(
     let ns = settings.namespace.as_str();
     let who = format!("{ns}/{NODE_NAME}");
     let table = settings.ros_parameters().map_err(DdsError::Node)?;
-    let mut node = context
-        .new_node(
-            NodeName::new(ns, NODE_NAME).map_err(dds("node name"))?,
-            NodeOptions::new()
-                .enable_rosout(false)
-                .start_parameter_services(false),
-        )
-        .map_err(dds("create node"))?;
+    let mut node = shared::node(&context, ns, NODE_NAME)?;
     let log = Rc::new(NodeLog::new(&mut node, &who, &settings.ros.log)?);
     let (parameters, _services) = NodeParameters::start(
         &mut node,
@@ -107,6 +100,7 @@ pub async fn run(
     let tf = shared::publisher::<TFMessage>(&mut node, "/", "tf", &shared::reliable(DEPTH))?;
     let tf_static =
         shared::publisher::<TFMessage>(&mut node, "/", "tf_static", &shared::latched())?;
+    shared::announce(&mut node);
     let mut malformed = WarnCounter::default();
     let mut rejected = WarnCounter::default();
     let mut write = WarnCounter::default();

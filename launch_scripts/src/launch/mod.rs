@@ -22,7 +22,7 @@ use epuck_interfaces::msg::epuck::{ParticleState, SwarmStatus, UnresponsiveRobot
 use epuck_interfaces::ros_log::{LogSettings, NodeLog};
 use futures::StreamExt;
 use indicatif::ProgressBar;
-use ros2_client::{Context, NodeName, NodeOptions};
+use ros2_client::Context;
 use serde::Serialize;
 use tokio::sync::watch;
 
@@ -466,14 +466,7 @@ async fn watch_run(
 ) -> Result<Watched> {
     /// After the simulator stops, how long to wait for the last particle states.
     const GRACE: Duration = Duration::from_secs(10);
-    let mut node = context
-        .new_node(
-            NodeName::new("/", "swarm_launch").map_err(|e| anyhow::anyhow!("{e:?}"))?,
-            NodeOptions::new()
-                .enable_rosout(false)
-                .start_parameter_services(false),
-        )
-        .map_err(|e| anyhow::anyhow!("create node: {e:?}"))?;
+    let mut node = shared::node(context, "/", "swarm_launch")?;
     // To /rosout only: the launcher's own terminal lines (above the progress bar) stay as
     // they are.
     let log = NodeLog::new(
@@ -495,6 +488,7 @@ async fn watch_run(
         gone_base,
         &shared::latched(),
     )?;
+    shared::announce(&mut node);
     let mut status_stream = Box::pin(status.async_stream());
     let mut state_stream = Box::pin(states.async_stream());
     let mut unresponsive_stream = Box::pin(unresponsive.async_stream());

@@ -3,7 +3,7 @@
 
 use std::rc::Rc;
 
-use epuck_interfaces::dds::{self as shared, DdsError, WarnCounter, dds};
+use epuck_interfaces::dds::{self as shared, DdsError, WarnCounter};
 use epuck_interfaces::msg::builtin_interfaces::Time;
 use epuck_interfaces::msg::epuck::{
     Observation, ParticleState, SearchParameters, UnresponsiveRobots,
@@ -15,7 +15,7 @@ use epuck_interfaces::seeds::{Stream, derive};
 use futures::StreamExt;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
-use ros2_client::{Context, NodeName, NodeOptions, Publisher};
+use ros2_client::{Context, Publisher};
 use serde::Serialize;
 use tokio::sync::watch;
 
@@ -60,14 +60,7 @@ pub async fn run(
     let who = format!("{}/{NODE_NAME}", settings.namespace);
     let ns = settings.namespace.as_str();
     let table = settings.ros_parameters().map_err(DdsError::Node)?;
-    let mut node = context
-        .new_node(
-            NodeName::new(ns, NODE_NAME).map_err(dds("node name"))?,
-            NodeOptions::new()
-                .enable_rosout(false)
-                .start_parameter_services(false),
-        )
-        .map_err(dds("create node"))?;
+    let mut node = shared::node(&context, ns, NODE_NAME)?;
     let log = Rc::new(NodeLog::new(&mut node, &who, &settings.options.ros.log)?);
     // Every parameter is read-only: the services answer, the node never takes a change.
     let (_parameters, _services) = NodeParameters::start(
@@ -118,6 +111,7 @@ pub async fn run(
             )?),
         ),
     };
+    shared::announce(&mut node);
     let mut unresponsive_stream = Box::pin(unresponsive.async_stream());
 
     let rng = Pcg64Mcg::seed_from_u64(derive(
