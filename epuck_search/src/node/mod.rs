@@ -23,7 +23,9 @@
 //! evaluations takes no simulated time, as in the paper's synchronous PSO ([`core`]).
 //!
 //! Input: observations and assignments that do not decode are dropped, assignments with
-//! invalid values rejected; both are counted and the first ten logged.
+//! invalid values rejected; both are counted and the first ten (then every 1000th) logged,
+//! on stderr and `/rosout` (`--ros-args --log-level`). Every other setting is a read-only
+//! ROS parameter ([`Settings::ros_parameters`]).
 
 pub mod core;
 pub mod dds;

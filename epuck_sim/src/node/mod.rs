@@ -61,7 +61,15 @@
 //! Input: a `cmd_vel` with a non-finite `linear.x` or `angular.z` is rejected (the robot
 //! keeps its last valid command; the rejection still counts as the robot's answer); a
 //! sample that does not decode as a Twist is dropped and is no answer. Both are counted and
-//! the first ten of each are logged; nothing a peer sends can stop the node.
+//! the first ten of each (then every 1000th) are logged; nothing a peer sends can stop the
+//! node.
+//!
+//! # Parameters and log
+//!
+//! Every setting is a read-only ROS parameter ([`Settings::ros_parameters`]: `world.*`,
+//! `scenario.*`, `options.*`, ...), served by `epuck_interfaces::ros_params`; records go to
+//! stderr and `/rosout` (`epuck_interfaces::ros_log`, `--ros-args --log-level`): a robot
+//! lost (warn) or rejoined (info), phase switches, rejected commands.
 //! `ROS_DOMAIN_ID` is read from the environment (ros2-client does not).
 //!
 //! Scenario phases switch and (with `between_evaluations = "respawn"`) robots are placed

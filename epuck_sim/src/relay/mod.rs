@@ -27,7 +27,9 @@
 //! reliable, as the search node reads it. Invalid readings (NaN ranges, non-finite
 //! intensity, an odometry pose with NaN or a zero quaternion, bad stamps) are rejected and
 //! the last good reading kept; samples that do not decode are dropped; both are counted
-//! and the first ten of each logged ([`core`]).
+//! and the first ten of each (then every 1000th) logged on stderr and `/rosout` ([`core`]).
+//! ROS parameters: `max_age_s` writable, the other settings read-only
+//! ([`Settings::ros_parameters`]).
 //!
 //! The PSO adapter reads `intensity` (sensor_msgs/Illuminance) directly, as on the
 //! simulator; with `--fitness-from observation` it reads the relay's output instead.

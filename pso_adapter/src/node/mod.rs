@@ -15,7 +15,9 @@
 //! its state and moves once every neighbour's state for that iteration is in, or
 //! `neighbour_timeout_s` (sim time) after its own, with those that came ([`core`]).
 //! Messages from non-neighbours are ignored; states for other iterations, of the wrong
-//! dimension or with non-finite values are rejected, counted and logged.
+//! dimension or with non-finite values are rejected, counted and logged (the first ten of a
+//! kind, then every 1000th; stderr and `/rosout`, `--ros-args --log-level`). Every setting
+//! is a read-only ROS parameter ([`Settings::ros_parameters`]).
 
 pub mod core;
 pub mod dds;
