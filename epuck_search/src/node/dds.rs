@@ -58,7 +58,39 @@ fn with_param(params: SearchParams, name: &str, value: f64) -> SearchParams {
 pub const ACTIVITY_TOPIC: &str = "search_activity";
 
 /// How often the node looks whether `search_activity` has readers.
-const READERS_PERIOD: std::time::Duration = std::time::Duration::from_millis(100);
+const READERS_PERIOD: std::time::Duration = std::time::Duration::from_secs(1);
+
+/// The DDS topic names with a reader in another participant, per participant of this
+/// process (by GUID), taken from rustdds's discovery database at most once per
+/// [`READERS_PERIOD`]. rustdds hands the database out as a copy of every reader; with the
+/// parameter services that is thousands of entries, and one copy per search node every
+/// 100 ms was 40 % of a one-process launch's robot thread (perf; BENCHMARKS.md,
+/// "Recording"). All search nodes of a participant share one copy.
+fn external_reader_topics(context: &Context) -> std::sync::Arc<std::collections::HashSet<String>> {
+    use ros2_client::dds::rustdds::{GUID, RTPSEntity};
+    use std::collections::{HashMap, HashSet};
+    use std::sync::{Arc, Mutex};
+    type Cache = HashMap<GUID, (std::time::Instant, Arc<HashSet<String>>)>;
+    static CACHE: Mutex<Option<Cache>> = Mutex::new(None);
+    let participant = context.domain_participant();
+    let key = participant.guid();
+    let mut cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
+    let cache = cache.get_or_insert_with(HashMap::new);
+    if let Some((at, topics)) = cache.get(&key)
+        && at.elapsed() < READERS_PERIOD
+    {
+        return Arc::clone(topics);
+    }
+    let topics: Arc<HashSet<String>> = Arc::new(
+        participant
+            .discovered_readers()
+            .iter()
+            .map(|r| r.subscription_topic_data.topic_name().clone())
+            .collect(),
+    );
+    cache.insert(key, (std::time::Instant::now(), Arc::clone(&topics)));
+    topics
+}
 
 /// Whether `search_activity` is written: while discovery shows a reader (in another
 /// participant, or matched in ours), looked up every [`READERS_PERIOD`].
@@ -78,11 +110,7 @@ impl ActivityReaders {
         if self.checked.is_none_or(|t| t.elapsed() >= READERS_PERIOD) {
             self.checked = Some(std::time::Instant::now());
             self.wanted = p.get_subscription_count(node) > 0
-                || context
-                    .domain_participant()
-                    .discovered_readers()
-                    .iter()
-                    .any(|r| r.subscription_topic_data.topic_name() == &self.dds_topic);
+                || external_reader_topics(context).contains(&self.dds_topic);
         }
         self.wanted
     }

@@ -2,7 +2,7 @@
 
 use std::collections::BTreeMap;
 use std::fs::{self, File};
-use std::io::{BufWriter, Write};
+use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -78,7 +78,7 @@ struct Topic {
 
 struct OpenFile {
     name: String,
-    writer: mcap::Writer<BufWriter<File>>,
+    writer: mcap::Writer<Counted>,
     /// MCAP channel id of each topic, by [`TopicId`].
     channels: Vec<u16>,
     /// Messages of each topic in this file, by [`TopicId`].
@@ -279,7 +279,10 @@ impl BagWriter {
             // One thread: the recorder shares the machine with the system it records.
             .compression_threads(0)
             .chunk_size(Some(self.options.chunk_bytes))
-            .create(BufWriter::with_capacity(1 << 16, file))
+            // Each chunk is built in memory and written once, instead of seeking back to
+            // fill in its header.
+            .disable_seeking(true)
+            .create(Counted::new(file))
             .map_err(mcap_error)?;
         let channels = self
             .topics
@@ -309,6 +312,7 @@ impl BagWriter {
         let file = open
             .writer
             .into_inner()
+            .inner
             .into_inner()
             .map_err(|e| io_error(&path)(e.into_error()))?;
         file.sync_all().map_err(io_error(&path))?;
@@ -394,7 +398,7 @@ impl BagWriter {
     }
 }
 
-fn register(writer: &mut mcap::Writer<BufWriter<File>>, t: &Topic) -> Result<u16, BagError> {
+fn register(writer: &mut mcap::Writer<Counted>, t: &Topic) -> Result<u16, BagError> {
     let schema = writer
         .add_schema(&t.info.ros_type, "ros2msg", t.schema.as_bytes())
         .map_err(mcap_error)?;
@@ -419,4 +423,49 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), BagError> {
     f.write_all(bytes).map_err(io_error(&tmp))?;
     f.sync_all().map_err(io_error(&tmp))?;
     fs::rename(&tmp, path).map_err(io_error(path))
+}
+
+/// A buffered file that knows its position: the mcap writer asks for it before every
+/// record of a chunk's message index (one per topic with messages in the chunk: ≈ 700 per
+/// chunk in a 50-robot launch), and `BufWriter`'s answer flushes the buffer and asks the
+/// kernel. That was a 79-byte write and an lseek per index record, most of what recording
+/// cost a launch (strace and perf; BENCHMARKS.md, "Recording").
+struct Counted {
+    inner: BufWriter<File>,
+    position: u64,
+}
+
+impl Counted {
+    fn new(file: File) -> Self {
+        Self {
+            inner: BufWriter::with_capacity(1 << 16, file),
+            position: 0,
+        }
+    }
+}
+
+impl Write for Counted {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.position += n as u64;
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush()
+    }
+}
+
+impl Seek for Counted {
+    fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
+        if pos == SeekFrom::Current(0) {
+            return Ok(self.position);
+        }
+        self.position = self.inner.seek(pos)?;
+        Ok(self.position)
+    }
+
+    fn stream_position(&mut self) -> std::io::Result<u64> {
+        Ok(self.position)
+    }
 }

@@ -48,14 +48,15 @@ pub struct RecorderOptions {
     pub dir: PathBuf,
     pub filter: TopicFilter,
     pub bag: BagOptions,
-    /// Messages the queue to the writer thread holds before senders wait.
-    pub queue_messages: usize,
+    /// Batches ([`Batch::MAX_BYTES`], [`Batch::MAX_MESSAGES`]) the queue to the writer
+    /// thread holds before senders wait.
+    pub queue_batches: usize,
 }
 
 impl RecorderOptions {
     /// Defaults: a new file every 10 s of wall time or 256 MiB (what a recorder killed
-    /// without warning loses: the file open at the time), LZ4 chunks, a queue of 65 536
-    /// messages (≈ 100 steps of a fully recorded 50-robot launch).
+    /// without warning loses: the file open at the time), LZ4 chunks, a queue of 16
+    /// batches (≤ 16 MiB; ≈ 30 steps of a fully recorded 50-robot launch).
     pub fn new(dir: PathBuf, filter: TopicFilter) -> Self {
         Self {
             dir,
@@ -64,7 +65,7 @@ impl RecorderOptions {
                 max_file_duration: Some(Duration::from_secs(10)),
                 ..BagOptions::default()
             },
-            queue_messages: 1 << 16,
+            queue_batches: 16,
         }
     }
 }
@@ -92,12 +93,50 @@ enum Item {
     /// The end: the writer closes the bag (later messages are not recorded).
     Finish,
     Topic(TopicInfo),
-    Message {
-        topic: u32,
-        log_ns: u64,
-        publish_ns: u64,
-        data: Vec<u8>,
-    },
+    Messages(Batch),
+}
+
+/// Messages on their way to the writer thread, their bytes in one buffer: a 50-robot
+/// launch records ≈ 200 000 messages a second, and one allocation and one channel hand-off
+/// (with a futex wake of the writer) per message was most of what the tap cost the nodes
+/// (BENCHMARKS.md, "Recording").
+#[derive(Default)]
+struct Batch {
+    /// (topic, log time, publish time, end of its bytes in `bytes`), in arrival order.
+    messages: Vec<(u32, u64, u64, usize)>,
+    bytes: Vec<u8>,
+}
+
+impl Batch {
+    /// A batch is handed to the writer once it holds this many bytes...
+    const MAX_BYTES: usize = 1 << 20;
+    /// ... or this many messages ...
+    const MAX_MESSAGES: usize = 4096;
+    /// ... or when the writer has had nothing else for this long (a quiet topic's message
+    /// is not held back).
+    const MAX_IDLE: Duration = Duration::from_millis(50);
+
+    fn push(&mut self, topic: u32, log_ns: u64, publish_ns: u64, data: &[u8]) {
+        self.bytes.extend_from_slice(data);
+        self.messages
+            .push((topic, log_ns, publish_ns, self.bytes.len()));
+    }
+
+    fn is_full(&self) -> bool {
+        self.bytes.len() >= Self::MAX_BYTES || self.messages.len() >= Self::MAX_MESSAGES
+    }
+
+    /// The messages, each with its bytes.
+    fn iter(&self) -> impl Iterator<Item = (u32, u64, u64, &[u8])> {
+        let mut start = 0;
+        self.messages
+            .iter()
+            .map(move |&(topic, log, publish, end)| {
+                let data = &self.bytes[start..end];
+                start = end;
+                (topic, log, publish, data)
+            })
+    }
 }
 
 /// Sim time by wall time, from `/clock` samples: the last few minutes of (wall, sim) pairs.
@@ -145,6 +184,9 @@ struct Shared {
     /// Registered topics (name, type) by id; the id is the index.
     topics: Mutex<Vec<(String, String)>>,
     tx: SyncSender<Item>,
+    /// Messages not yet handed to the writer. Handed over under this lock, so batches
+    /// reach the writer in the order their messages came.
+    batch: Mutex<Batch>,
     clock: Mutex<ClockHistory>,
     /// The tap's id of `/clock`, once registered (`u64::MAX`: none).
     tapped_clock: AtomicU64,
@@ -186,13 +228,26 @@ impl Shared {
         }
     }
 
-    fn put(&self, topic: u32, log_ns: u64, publish_ns: u64, data: Vec<u8>) {
-        self.send(Item::Message {
-            topic,
-            log_ns,
-            publish_ns,
-            data,
-        });
+    fn put(&self, topic: u32, log_ns: u64, publish_ns: u64, data: &[u8]) {
+        let Ok(mut batch) = self.batch.lock() else {
+            return;
+        };
+        batch.push(topic, log_ns, publish_ns, data);
+        if batch.is_full() {
+            let full = std::mem::take(&mut *batch);
+            self.send(Item::Messages(full));
+        }
+    }
+
+    /// Hand over what the batch holds (at the end, and when the writer is idle).
+    fn flush(&self) {
+        let Ok(mut batch) = self.batch.lock() else {
+            return;
+        };
+        if !batch.messages.is_empty() {
+            let pending = std::mem::take(&mut *batch);
+            self.send(Item::Messages(pending));
+        }
     }
 }
 
@@ -214,7 +269,7 @@ impl TapSink for Shared {
             let now = wall_ns(Timestamp::now());
             c.push(now, now, sim_ns);
         }
-        Shared::put(self, topic.0, sim_ns, sim_ns, payload.to_vec());
+        Shared::put(self, topic.0, sim_ns, sim_ns, payload);
     }
 }
 
@@ -234,23 +289,28 @@ impl Recorder {
     /// Create the bag and start its writer thread.
     pub fn start(options: RecorderOptions) -> Result<Self, bag::BagError> {
         let writer = BagWriter::create(&options.dir, options.bag.clone())?;
-        let (tx, rx) = sync_channel(options.queue_messages.max(1));
+        let (tx, rx) = sync_channel(options.queue_batches.max(1));
+        let shared = Arc::new(Shared {
+            filter: options.filter,
+            topics: Mutex::new(Vec::new()),
+            tx,
+            batch: Mutex::new(Batch::default()),
+            clock: Mutex::new(ClockHistory::default()),
+            tapped_clock: AtomicU64::new(u64::MAX),
+            waits: AtomicU64::new(0),
+        });
+        // The writer holds the shared state weakly: dropping the last handle (the
+        // recorder's, the taps', the readers') still ends its queue.
+        let weak = Arc::downgrade(&shared);
         let thread = std::thread::Builder::new()
             .name("bag_writer".into())
-            .spawn(move || write_bag(writer, rx))
+            .spawn(move || write_bag(writer, rx, weak))
             .map_err(|e| bag::BagError::Io {
                 path: options.dir.clone(),
                 source: e,
             })?;
         Ok(Self {
-            shared: Arc::new(Shared {
-                filter: options.filter,
-                topics: Mutex::new(Vec::new()),
-                tx,
-                clock: Mutex::new(ClockHistory::default()),
-                tapped_clock: AtomicU64::new(u64::MAX),
-                waits: AtomicU64::new(0),
-            }),
+            shared,
             thread: Some(thread),
             started: Instant::now(),
             dir: options.dir,
@@ -277,6 +337,7 @@ impl Recorder {
         let waits = self.shared.waits.load(Ordering::Relaxed);
         // Everything queued before this is written; a tap still held somewhere writes
         // into a closed queue and is ignored.
+        self.shared.flush();
         self.shared.send(Item::Finish);
         let Self {
             thread,
@@ -320,30 +381,62 @@ impl Recorder {
 /// The writer thread: topics and messages from the queue into the bag, until every sender
 /// is gone. A write that fails ends the recording with that error (the files closed so far
 /// stay readable).
-fn write_bag(mut writer: BagWriter, rx: Receiver<Item>) -> Result<BagSummary, bag::BagError> {
+fn write_bag(
+    mut writer: BagWriter,
+    rx: Receiver<Item>,
+    shared: std::sync::Weak<Shared>,
+) -> Result<BagSummary, bag::BagError> {
+    use std::sync::mpsc::RecvTimeoutError;
     let mut ids = Vec::new();
     let mut failed = None;
-    for item in rx {
-        if failed.is_some() {
-            continue; // drain, so no sender waits forever
+    let mut idle_items = Vec::new();
+    let mut write = |item: Item, writer: &mut BagWriter| -> Result<bool, bag::BagError> {
+        match item {
+            Item::Finish => return Ok(false),
+            Item::Topic(info) => ids.push(writer.add_topic(info)?),
+            Item::Messages(batch) => {
+                for (topic, log, publish, data) in batch.iter() {
+                    match ids.get(topic as usize) {
+                        Some(&id) => writer.write(id, log, publish, data)?,
+                        None => {
+                            return Err(bag::BagError::Schema(format!(
+                                "message on unknown topic {topic}"
+                            )));
+                        }
+                    }
+                }
+            }
         }
-        let result = match item {
-            Item::Finish => break,
-            Item::Topic(info) => writer.add_topic(info).map(|id| ids.push(id)),
-            Item::Message {
-                topic,
-                log_ns,
-                publish_ns,
-                data,
-            } => match ids.get(topic as usize) {
-                Some(&id) => writer.write(id, log_ns, publish_ns, &data),
-                None => Err(bag::BagError::Schema(format!(
-                    "message on unknown topic {topic}"
-                ))),
-            },
-        };
-        if let Err(e) = result {
-            failed = Some(e);
+        Ok(true)
+    };
+    'run: loop {
+        match rx.recv_timeout(Batch::MAX_IDLE) {
+            Ok(item) => idle_items.push(item),
+            Err(RecvTimeoutError::Disconnected) => break,
+            Err(RecvTimeoutError::Timeout) => {
+                // Idle: take what waits in the batch ourselves (never through the queue,
+                // which may be full). Senders hand batches over under the batch's lock, so
+                // what the queue holds once we have the lock is older: it goes first.
+                let Some(s) = shared.upgrade() else { break };
+                let Ok(mut batch) = s.batch.lock() else { break };
+                idle_items.extend(rx.try_iter());
+                if !batch.messages.is_empty() {
+                    idle_items.push(Item::Messages(std::mem::take(&mut *batch)));
+                }
+            }
+        }
+        for item in idle_items.drain(..) {
+            if failed.is_some() {
+                if matches!(item, Item::Finish) {
+                    break 'run;
+                }
+                continue; // drain, so no sender waits forever
+            }
+            match write(item, &mut writer) {
+                Ok(true) => {}
+                Ok(false) => break 'run,
+                Err(e) => failed = Some(e),
+            }
         }
     }
     let summary = writer.finish();
@@ -682,7 +775,7 @@ impl DdsReaders {
             .collect();
         drop(h);
         for (topic, log_ns, publish_ns, data) in timed {
-            recorder.0.put(topic, log_ns, publish_ns, data);
+            recorder.0.put(topic, log_ns, publish_ns, &data);
         }
     }
 

@@ -248,8 +248,18 @@ pub fn proximity_ranges(
 /// the values of `odom` (pose), `intensity`, the raw IR values behind `ps0`..`ps7`, and
 /// `relative_localisation` (same readings, same order).
 pub fn observation(world: &World, i: usize, frames: &RobotFrames) -> Observation {
+    observation_with(world, i, relative_localisation(world, i, frames))
+}
+
+/// [`observation`] around the robot's [`relative_localisation`] of this step (a recording
+/// writes both topics: the readings are computed once).
+pub fn observation_with(
+    world: &World,
+    i: usize,
+    localisation: RelativeLocalisation,
+) -> Observation {
     let pose = world.pose(i);
-    let RelativeLocalisation { header, neighbours } = relative_localisation(world, i, frames);
+    let RelativeLocalisation { header, neighbours } = localisation;
     Observation {
         header,
         x_m: pose.x_m,

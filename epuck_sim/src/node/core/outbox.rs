@@ -101,13 +101,25 @@ pub fn step_messages(
                 }
             }
         }
+        let want_observation = wanted(topic(OutTopic::Observation));
         if wanted(topic(OutTopic::RelativeLocalisation)) {
-            put(
-                topic(OutTopic::RelativeLocalisation),
-                StepMessage::RelativeLocalisation(convert::relative_localisation(world, i, f)),
-            );
-        }
-        if wanted(topic(OutTopic::Observation)) {
+            let localisation = convert::relative_localisation(world, i, f);
+            if want_observation {
+                put(
+                    topic(OutTopic::RelativeLocalisation),
+                    StepMessage::RelativeLocalisation(localisation.clone()),
+                );
+                put(
+                    topic(OutTopic::Observation),
+                    StepMessage::Observation(convert::observation_with(world, i, localisation)),
+                );
+            } else {
+                put(
+                    topic(OutTopic::RelativeLocalisation),
+                    StepMessage::RelativeLocalisation(localisation),
+                );
+            }
+        } else if want_observation {
             put(
                 topic(OutTopic::Observation),
                 StepMessage::Observation(convert::observation(world, i, f)),
