@@ -65,7 +65,7 @@ const READERS_PERIOD: std::time::Duration = std::time::Duration::from_secs(1);
 /// [`READERS_PERIOD`]. rustdds hands the database out as a copy of every reader; with the
 /// parameter services that is thousands of entries, and one copy per search node every
 /// 100 ms was 40 % of a one-process launch's robot thread (perf; BENCHMARKS.md,
-/// "Recording"). All search nodes of a participant share one copy.
+/// "Recording a launch"). All search nodes of a participant share one copy.
 fn external_reader_topics(context: &Context) -> std::sync::Arc<std::collections::HashSet<String>> {
     use ros2_client::dds::rustdds::{GUID, RTPSEntity};
     use std::collections::{HashMap, HashSet};

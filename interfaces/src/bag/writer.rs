@@ -429,7 +429,7 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), BagError> {
 /// record of a chunk's message index (one per topic with messages in the chunk: ≈ 700 per
 /// chunk in a 50-robot launch), and `BufWriter`'s answer flushes the buffer and asks the
 /// kernel. That was a 79-byte write and an lseek per index record, most of what recording
-/// cost a launch (strace and perf; BENCHMARKS.md, "Recording").
+/// cost a launch (strace and perf; BENCHMARKS.md, "Recording a launch").
 struct Counted {
     inner: BufWriter<File>,
     position: u64,

@@ -13,7 +13,7 @@
 //! - **through a [`Tap`]** from nodes in the recorder's own process (`swarm launch
 //!   --record`): the simulator, and in a one-process launch every node, hand over what they
 //!   write (same bytes), so the 600 per-robot topics of 50 robots cost a serialisation
-//!   each, not a DDS write each (BENCHMARKS.md, "Recording").
+//!   each, not a DDS write each (BENCHMARKS.md, "Recording a launch").
 //!
 //! Times are simulated time. A message's log time is the sim time of the latest `/clock`
 //! received before it (by the reception timestamps of the two samples), its publish time
@@ -99,7 +99,7 @@ enum Item {
 /// Messages on their way to the writer thread, their bytes in one buffer: a 50-robot
 /// launch records ≈ 200 000 messages a second, and one allocation and one channel hand-off
 /// (with a futex wake of the writer) per message was most of what the tap cost the nodes
-/// (BENCHMARKS.md, "Recording").
+/// (BENCHMARKS.md, "Recording a launch").
 #[derive(Default)]
 struct Batch {
     /// (topic, log time, publish time, end of its bytes in `bytes`), in arrival order.
