@@ -283,7 +283,7 @@ pub async fn run(
         paper::EVALUATIONS_PER_ITERATION,
         settings.between_evaluations,
     )
-    .map_err(|e| DdsError::Node(format!("{e:?}")))?;
+    .map_err(|e| DdsError::Node(e.to_string()))?;
     let inverse = IrInverse::new(&session.world().config().proximity);
     let mut e = endpoints(&context, &settings)?;
     if inverse.is_none() {

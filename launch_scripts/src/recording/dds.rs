@@ -416,9 +416,13 @@ fn write_bag(
             Err(RecvTimeoutError::Timeout) => {
                 // Idle: take what waits in the batch ourselves (never through the queue,
                 // which may be full). Senders hand batches over under the batch's lock, so
-                // what the queue holds once we have the lock is older: it goes first.
+                // what the queue holds once we have the lock is older: it goes first. Only
+                // if the lock is free: a sender holding it may be waiting for room in the
+                // queue, which only this thread makes.
                 let Some(s) = shared.upgrade() else { break };
-                let Ok(mut batch) = s.batch.lock() else { break };
+                let Ok(mut batch) = s.batch.try_lock() else {
+                    continue;
+                };
                 idle_items.extend(rx.try_iter());
                 if !batch.messages.is_empty() {
                     idle_items.push(Item::Messages(std::mem::take(&mut *batch)));
