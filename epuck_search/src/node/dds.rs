@@ -88,6 +88,8 @@ fn external_reader_topics(context: &Context) -> std::sync::Arc<std::collections:
             .map(|r| r.subscription_topic_data.topic_name().clone())
             .collect(),
     );
+    // Participants that stopped asking (closed contexts) are forgotten.
+    cache.retain(|_, (at, _)| at.elapsed() < 10 * READERS_PERIOD);
     cache.insert(key, (std::time::Instant::now(), Arc::clone(&topics)));
     topics
 }
