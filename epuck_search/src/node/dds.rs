@@ -27,19 +27,6 @@ fn as_f64(value: &ParameterValue) -> Option<f64> {
     }
 }
 
-/// `params` with the parameter called `name` set to `value` (`None`: not one of its
-/// parameters, or not finite).
-fn with_param(params: &StrategyParams, name: &str, value: f64) -> Option<StrategyParams> {
-    let k = params
-        .strategy()
-        .params()
-        .iter()
-        .position(|p| p.name == name)?;
-    let mut values = params.values().to_vec();
-    values[k] = value;
-    StrategyParams::new(params.strategy(), values).ok()
-}
-
 /// The base name of the activity topic.
 pub const ACTIVITY_TOPIC: &str = "search_activity";
 
@@ -149,6 +136,89 @@ fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsErr
     })
 }
 
+/// What the node writes: each command, and what the controller is doing, stamped with
+/// the observation answered, published (and handed to a recorder in this process) and
+/// counted.
+struct Outlet<'a> {
+    context: &'a Context,
+    e: &'a Endpoints,
+    tap: Option<&'a epuck_interfaces::dds::Tap>,
+    tapped_cmd: Option<epuck_interfaces::dds::TapTopic>,
+    tapped_activity: Option<epuck_interfaces::dds::TapTopic>,
+    frame: String,
+    activity_readers: ActivityReaders,
+    write: WarnCounter,
+}
+
+impl Outlet<'_> {
+    fn publish(&mut self, cmd: VelocityCommand, core: &SearchCore<Pcg64Mcg>) {
+        let log = &*self.e.base.log;
+        let stamp_ns = core.last_answered_ns().unwrap_or(0);
+        let sim_ns = u64::try_from(stamp_ns).unwrap_or(0);
+        // The activity first: the simulator steps once it has every command, so a reader
+        // beside it receives the activity before the next step begins.
+        let on_dds =
+            self.activity_readers
+                .wanted(self.context, &self.e.base.node, &self.e.activity);
+        if on_dds || self.tapped_activity.is_some() {
+            let header = Header::new(Time::from_nanos(stamp_ns), self.frame.clone());
+            let m = SearchActivity::new(header, core.controller().activity());
+            if let Some(tap) = self.tap {
+                tap.record(self.tapped_activity, sim_ns, &m);
+            }
+            if on_dds && let Err(err) = self.e.activity.publish(m) {
+                self.write
+                    .warn(log, || format!("{ACTIVITY_TOPIC}: {err:?}"));
+            }
+        }
+        let twist = Twist::from(cmd);
+        if let Some(tap) = self.tap {
+            tap.record(self.tapped_cmd, sim_ns, &twist);
+        }
+        if let Err(err) = self.e.cmd_vel.publish(twist) {
+            self.write.warn(log, || format!("cmd_vel: {err:?}"));
+        }
+    }
+
+    /// The parameters in force as ROS parameters, so `ros2 param get` shows them.
+    fn reflect(&self, params: &StrategyParams) {
+        for (spec, &value) in params.strategy().params().iter().zip(params.values()) {
+            self.e
+                .base
+                .parameters
+                .reflect(spec.name, ParameterValue::Double(value));
+        }
+    }
+}
+
+/// User changes of the ROS parameters, applied to `core` from the next observation on.
+fn apply_parameter_changes(
+    e: &Endpoints,
+    core: &mut SearchCore<Pcg64Mcg>,
+    summary: &mut Summary,
+    rejected: &mut WarnCounter,
+) {
+    let log = &*e.base.log;
+    for (name, value) in e.base.parameters.take_changes() {
+        let Some(value) = as_f64(&value) else {
+            continue;
+        };
+        summary.ros_parameter_changes += 1;
+        let result = core
+            .params()
+            .index_of(&name)
+            .and_then(|k| core.params().with_value(k, value).ok())
+            .ok_or_else(|| "not a finite value of one of the strategy's parameters".to_string())
+            .and_then(|p| core.set_params(p).map_err(|e| e.to_string()));
+        match result {
+            Ok(()) => log.info(|| {
+                format!("{name} = {value} from a parameter client, from this observation on")
+            }),
+            Err(err) => rejected.warn(log, || format!("parameter {name} = {value}: {err}")),
+        }
+    }
+}
+
 /// Run the node in `context` until `stop` turns true (or its value's sender is dropped).
 /// Needs a tokio `LocalSet` (the parameter services run in a local task).
 pub async fn run(
@@ -178,7 +248,6 @@ pub async fn run(
     };
     let mut malformed = WarnCounter::default();
     let mut rejected = WarnCounter::default();
-    let mut write = WarnCounter::default();
     let mut late = WarnCounter::default();
     let mut held_since: Option<tokio::time::Instant> = None;
     let mut observations = Box::pin(e.observation.async_stream());
@@ -186,77 +255,37 @@ pub async fn run(
     let tap = settings.tap.as_ref();
     let qos = shared::reliable(10);
     let ns = &settings.namespace;
-    let tapped_cmd = tap.and_then(|t| t.topic::<Twist>(ns, "cmd_vel", &qos));
-    let tapped_activity = tap.and_then(|t| t.topic::<SearchActivity>(ns, ACTIVITY_TOPIC, &qos));
-    let frame = format!("{}/base_link", ns.trim_start_matches('/'));
-    let mut activity_readers = ActivityReaders {
-        dds_topic: format!("rt{ns}/{ACTIVITY_TOPIC}"),
-        checked: None,
-        wanted: false,
+    let mut out = Outlet {
+        context: &context,
+        e: &e,
+        tap,
+        tapped_cmd: tap.and_then(|t| t.topic::<Twist>(ns, "cmd_vel", &qos)),
+        tapped_activity: tap.and_then(|t| t.topic::<SearchActivity>(ns, ACTIVITY_TOPIC, &qos)),
+        frame: format!("{}/base_link", ns.trim_start_matches('/')),
+        activity_readers: ActivityReaders {
+            dds_topic: format!("rt{ns}/{ACTIVITY_TOPIC}"),
+            checked: None,
+            wanted: false,
+        },
+        write: WarnCounter::default(),
     };
-    // The command, and what the controller is doing, stamped with the observation answered.
-    let mut publish =
-        |cmd: VelocityCommand, core: &SearchCore<Pcg64Mcg>, write: &mut WarnCounter| {
-            let stamp_ns = core.last_answered_ns().unwrap_or(0);
-            // The activity first: the simulator steps once it has every command, so a reader
-            // beside it receives the activity before the next step begins.
-            let on_dds = activity_readers.wanted(&context, &e.base.node, &e.activity);
-            if on_dds || tapped_activity.is_some() {
-                let header = Header::new(Time::from_nanos(stamp_ns), frame.clone());
-                let m = SearchActivity::new(header, core.controller().activity());
-                if let Some(tap) = tap {
-                    tap.record(tapped_activity, u64::try_from(stamp_ns).unwrap_or(0), &m);
-                }
-                if on_dds && let Err(err) = e.activity.publish(m) {
-                    write.warn(log, || format!("{ACTIVITY_TOPIC}: {err:?}"));
-                }
-            }
-            let twist = Twist::from(cmd);
-            if let Some(tap) = tap {
-                tap.record(tapped_cmd, u64::try_from(stamp_ns).unwrap_or(0), &twist);
-            }
-            if let Err(err) = e.cmd_vel.publish(twist) {
-                write.warn(log, || format!("cmd_vel: {err:?}"));
-            }
-        };
-    // The parameters in force as ROS parameters, so `ros2 param get` shows them.
-    let reflect = |params: &StrategyParams| {
-        for (spec, &value) in params.strategy().params().iter().zip(params.values()) {
-            e.base
-                .parameters
-                .reflect(spec.name, ParameterValue::Double(value));
-        }
-    };
-    if *stop.borrow() {
-        return Ok(summary);
-    }
-    loop {
+    while !*stop.borrow() {
         let hold_deadline = held_since.map(|t| t + settings.options.parameter_wait);
         tokio::select! {
             changed = stop.changed() => {
-                if changed.is_err() || *stop.borrow() {
+                if changed.is_err() {
                     break;
                 }
             }
             item = observations.next() => {
                 let Some(item) = item else { break };
                 // User changes of the ROS parameters first: they apply to this observation.
-                for (name, value) in e.base.parameters.take_changes() {
-                    let Some(value) = as_f64(&value) else { continue };
-                    summary.ros_parameter_changes += 1;
-                    let result = with_param(core.params(), &name, value)
-                        .ok_or_else(|| "not a finite value of one of the strategy's parameters".to_string())
-                        .and_then(|p| core.set_params(p).map_err(|e| e.to_string()));
-                    match result {
-                        Ok(()) => log.info(|| format!("{name} = {value} from a parameter client, from this observation on")),
-                        Err(err) => rejected.warn(log, || format!("parameter {name} = {value}: {err}")),
-                    }
-                }
+                apply_parameter_changes(&e, &mut core, &mut summary, &mut rejected);
                 match item {
                     Ok((obs, _info)) => match core.on_observation(obs) {
                         Outcome::Command(cmd) => {
                             held_since = None;
-                            publish(cmd, &core, &mut write);
+                            out.publish(cmd, &core);
                         }
                         Outcome::Held => {
                             held_since.get_or_insert_with(tokio::time::Instant::now);
@@ -280,10 +309,10 @@ pub async fn run(
                             Ok(answer) => {
                                 if let Some(cmd) = answer {
                                     held_since = None;
-                                    publish(cmd, &core, &mut write);
+                                    out.publish(cmd, &core);
                                 }
                                 if core.current() != before.as_ref() {
-                                    reflect(core.params());
+                                    out.reflect(core.params());
                                 }
                             }
                             Err(err) => rejected.warn(log, || {
@@ -306,7 +335,7 @@ pub async fn run(
                         "no new search parameters within {:.1} s; answering with the old ones",
                         settings.options.parameter_wait.as_secs_f64()
                     ));
-                    publish(cmd, &core, &mut write);
+                    out.publish(cmd, &core);
                 }
             }
         }
@@ -314,6 +343,6 @@ pub async fn run(
     summary.counters = core.counters();
     summary.malformed_messages = malformed.count;
     summary.rejected_assignments = core.counters().rejected_assignments;
-    summary.write_errors = write.count;
+    summary.write_errors = out.write.count;
     Ok(summary)
 }

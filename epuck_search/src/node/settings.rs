@@ -326,7 +326,10 @@ impl NodeSettings for Settings {
                 "ROS parameter {name} must be a number, got {value:?}"
             ))
         })?;
-        self.initial = with_value(&self.initial, k, v).map_err(SettingsError::invalid)?;
+        self.initial = self
+            .initial
+            .with_value(k, v)
+            .map_err(SettingsError::invalid)?;
         Ok(())
     }
 
@@ -339,17 +342,6 @@ impl NodeSettings for Settings {
 
 fn param_names(p: &StrategyParams) -> Vec<&'static str> {
     p.strategy().params().iter().map(|s| s.name).collect()
-}
-
-/// `p` with its `k`-th value replaced (count and finiteness checked, range not).
-fn with_value(
-    p: &StrategyParams,
-    k: usize,
-    value: f64,
-) -> Result<StrategyParams, crate::ParamError> {
-    let mut values = p.values().to_vec();
-    values[k] = value;
-    StrategyParams::new(p.strategy(), values)
 }
 
 /// The parameters a node of `experiment` starts with: the centre of its strategy's ranges
@@ -371,7 +363,7 @@ fn initial_params(
                 names.join(", ")
             ))
         })?;
-        p = with_value(&p, k, *value).map_err(SettingsError::invalid)?;
+        p = p.with_value(k, *value).map_err(SettingsError::invalid)?;
     }
     p.validate(&experiment.strategies)
         .map_err(SettingsError::invalid)?;
@@ -405,7 +397,8 @@ pub fn check_param(
     let ParameterValue::Double(v) = value else {
         return Err(format!("{name} must be a double"));
     };
-    with_value(current, k, *v)
+    current
+        .with_value(k, *v)
         .and_then(|p| p.validate(settings))
         .map_err(|e| e.to_string())
 }

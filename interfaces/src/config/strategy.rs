@@ -393,11 +393,23 @@ impl StrategyParams {
 
     /// The value of the parameter called `name`, if the strategy has one.
     pub fn get(&self, name: &str) -> Option<f64> {
-        self.strategy
-            .params()
-            .iter()
-            .position(|p| p.name == name)
-            .map(|i| self.values[i])
+        self.index_of(name).map(|i| self.values[i])
+    }
+
+    /// Where the parameter called `name` is in the strategy's order, if it has one.
+    pub fn index_of(&self, name: &str) -> Option<usize> {
+        self.strategy.params().iter().position(|p| p.name == name)
+    }
+
+    /// These values with the `k`-th replaced by `value` (finiteness checked, range not:
+    /// that is [`Self::validate`]'s). `k` past the last parameter is a count error.
+    pub fn with_value(&self, k: usize, value: f64) -> Result<Self, ParamError> {
+        let mut values = self.values.clone();
+        match values.get_mut(k) {
+            Some(v) => *v = value,
+            None => values.push(value),
+        }
+        Self::new(self.strategy, values)
     }
 
     /// Check values that arrive from outside (a file, a flag): the strategy can run them.

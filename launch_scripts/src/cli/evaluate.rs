@@ -180,16 +180,11 @@ struct EvaluateSummary<'a> {
     config: &'a ExperimentConfig,
 }
 
-pub fn evaluate(args: &EvaluateArgs) -> Result<()> {
-    let config = args.experiment.load()?;
-    if !(1..=MAX_EVALUATIONS).contains(&args.evaluations) {
-        bail!(
-            "--evaluations must be between 1 and {MAX_EVALUATIONS}, got {}",
-            args.evaluations
-        );
-    }
+/// The parameter sets `--params`, `--normalised` or `--params-file` name (one, or one per
+/// robot), as the strategy's; not yet range-checked.
+fn chosen_params(args: &EvaluateArgs, config: &ExperimentConfig) -> Result<Vec<StrategyParams>> {
     let strategy = config.model.controller.strategy;
-    let params: Vec<StrategyParams> = match (&args.params, &args.normalised, &args.params_file) {
+    Ok(match (&args.params, &args.normalised, &args.params_file) {
         (Some(p), _, _) => vec![
             StrategyParams::new(strategy, p.0.clone())
                 .with_context(|| format!("--params: {}", strategy_names(strategy)))?,
@@ -200,9 +195,20 @@ pub fn evaluate(args: &EvaluateArgs) -> Result<()> {
                 .scale(&n.0)
                 .with_context(|| format!("--normalised: {}", strategy_names(strategy)))?,
         ],
-        (_, _, Some(path)) => read_params_file(path, &config)?,
+        (_, _, Some(path)) => read_params_file(path, config)?,
         _ => bail!("give --params, --normalised or --params-file"),
-    };
+    })
+}
+
+pub fn evaluate(args: &EvaluateArgs) -> Result<()> {
+    let config = args.experiment.load()?;
+    if !(1..=MAX_EVALUATIONS).contains(&args.evaluations) {
+        bail!(
+            "--evaluations must be between 1 and {MAX_EVALUATIONS}, got {}",
+            args.evaluations
+        );
+    }
+    let params = chosen_params(args, &config)?;
     // Validated, and expanded to one set per robot, before anything is written.
     let all = crate::experiment::fixed::per_robot(&params, &config)?;
     let out = args.out.clone().unwrap_or_else(|| {
@@ -228,17 +234,10 @@ pub fn evaluate(args: &EvaluateArgs) -> Result<()> {
         File::create(&csv_path).with_context(|| format!("creating {}", csv_path.display()))?;
     let mut rows = csv::Writer::from_writer(BufWriter::new(file));
 
-    let bar = if args.quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        indicatif::ProgressBar::new(args.evaluations as u64)
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {pos}/{len} evaluations, ETA {eta}",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
+    let bar = crate::experiment::progress::bar(
+        args.evaluations as u64,
+        args.quiet,
+        "{elapsed_precise} [{bar:30}] {pos}/{len} evaluations, ETA {eta}",
     );
     let started = Instant::now();
     let homogeneous = params.len() == 1;

@@ -9,7 +9,6 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use epuck_interfaces::config::StrategyParams;
 use epuck_interfaces::config::args::FixedExperimentArgs;
-use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::analysis::files::BEST_FOUND_CSV;
 use crate::reproduction::grid::Shard;
@@ -129,17 +128,10 @@ pub fn landscape(args: &LandscapeArgs) -> Result<()> {
     let mine = (0..spec.chunks())
         .filter(|c| c % shard.count == shard.index)
         .count();
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new((mine * spec.levels * spec.levels) as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {pos}/{len} points, {per_sec}, ETA {eta_precise}",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
+    let bar = crate::experiment::progress::bar(
+        (mine * spec.levels * spec.levels) as u64,
+        args.quiet,
+        "{elapsed_precise} [{bar:30}] {pos}/{len} points, {per_sec}, ETA {eta_precise}",
     );
     let started = Instant::now();
     let done = run_landscape(&args.out, &spec, shard, args.threads, &STOP, &|| bar.inc(1))?;

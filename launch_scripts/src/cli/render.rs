@@ -152,19 +152,11 @@ pub fn render(args: &RenderArgs) -> Result<()> {
 }
 
 fn frames_bar(frames: u64, quiet: bool) -> indicatif::ProgressBar {
-    let bar = if quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        indicatif::ProgressBar::new(frames)
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {pos}/{len} frames, ETA {eta}  {msg}",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
-    bar
+    crate::experiment::progress::bar(
+        frames,
+        quiet,
+        "{elapsed_precise} [{bar:30}] {pos}/{len} frames, ETA {eta}  {msg}",
+    )
 }
 
 fn check_gif_path(out: &Path, force: bool) -> Result<()> {

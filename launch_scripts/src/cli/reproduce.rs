@@ -10,7 +10,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use epuck_interfaces::config::args::OwnKey;
 use epuck_sim::Scenario;
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 use pso_adapter::Neighbourhood;
 
 use crate::analysis::aggregate::{Evaluations, FINAL_WINDOW, aggregate};
@@ -174,17 +174,10 @@ pub(crate) struct Bar {
 impl Bar {
     pub(crate) fn new(quiet: bool) -> Self {
         let plain = !quiet && !std::io::stderr().is_terminal();
-        let bar = if quiet || plain {
-            ProgressBar::hidden()
-        } else {
-            ProgressBar::new(0)
-        };
-        bar.set_style(
-            ProgressStyle::with_template(
-                "{elapsed_precise} [{bar:30}] {msg}, {per_sec} evaluations, ETA {eta_precise}",
-            )
-            .expect("valid template")
-            .progress_chars("=> "),
+        let bar = crate::experiment::progress::bar(
+            0,
+            quiet || plain,
+            "{elapsed_precise} [{bar:30}] {msg}, {per_sec} evaluations, ETA {eta_precise}",
         );
         Self {
             bar,
@@ -357,17 +350,10 @@ fn baselines_of(
         return Ok(stored);
     }
     let points = (bspec.levels.pow(4) * (spec.scenarios.len() - stored.len())) as u64;
-    let bar = if quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(points)
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "baselines {elapsed_precise} [{bar:30}] {pos}/{len} landscape points, ETA {eta_precise}",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
+    let bar = crate::experiment::progress::bar(
+        points,
+        quiet,
+        "baselines {elapsed_precise} [{bar:30}] {pos}/{len} landscape points, ETA {eta_precise}",
     );
     let started = Instant::now();
     let found = baselines::ensure(dir, spec, bspec, threads, &STOP, &|| bar.inc(1))?;

@@ -9,7 +9,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::Args;
 use epuck_interfaces::config::args::{OwnKey, StudyExperimentArgs};
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 use pso_adapter::Neighbourhood;
 
 use crate::analysis::sensitivity::{SENSITIVITY_CSV, SENSITIVITY_MD, replot, tornado, write_study};
@@ -179,21 +179,14 @@ pub fn sensitivity(args: &SensitivityArgs) -> Result<()> {
         eprintln!("\nstopping: finished runs are stored; rerun the same command to continue");
     });
     let bar = Bar {
-        bar: if args.quiet {
-            ProgressBar::hidden()
-        } else {
-            ProgressBar::new(pending_evaluations)
-        },
+        bar: crate::experiment::progress::bar(
+            pending_evaluations,
+            args.quiet,
+            "{elapsed_precise} [{bar:30}] {msg}, {per_sec} evaluations, ETA {eta_precise}",
+        ),
         runs_done: AtomicUsize::new(0),
         runs_total: pending_runs,
     };
-    bar.bar.set_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {msg}, {per_sec} evaluations, ETA {eta_precise}",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
     let started = Instant::now();
     for cell in &cells {
         run_grid(&cell.dir, &cell.grid, shard, args.threads, &STOP, &bar)

@@ -75,96 +75,39 @@ fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsErr
     })
 }
 
-/// Run the node in `context` until `stop` turns true (or its sender is dropped). Needs a
-/// tokio `LocalSet` (the neighbours' states are read by a local task).
-pub async fn run(
-    context: Context,
-    settings: Settings,
-    mut stop: watch::Receiver<bool>,
-) -> Result<Summary, DdsError> {
-    let mut e = endpoints(&context, &settings)?;
-    let log = &*e.base.log;
-    let ns = settings.namespace.as_str();
-    let qos = shared::reliable(10);
-    let (topic_ns, topic_base) = NEIGHBOURHOOD_TOPIC;
-    type Samples<'a> =
-        std::pin::Pin<Box<dyn futures::Stream<Item = Result<(Time, f64), String>> + 'a>>;
-    let mut unresponsive_stream = Box::pin(e.unresponsive.async_stream());
+/// What the node writes: the core's outputs published (and handed to a recorder in this
+/// process, at the sim time of the sample they were decided on) and counted.
+struct Outlet<'a> {
+    setup: &'a crate::node::core::AdapterSetup,
+    assign: &'a Publisher<SearchParameters>,
+    states_out: &'a Publisher<ParticleState>,
+    log: &'a epuck_interfaces::ros_log::NodeLog,
+    tap: Option<&'a epuck_interfaces::dds::Tap>,
+    tapped_assign: Option<epuck_interfaces::dds::TapTopic>,
+    tapped_state: Option<epuck_interfaces::dds::TapTopic>,
+    write: WarnCounter,
+}
 
-    let rng = Pcg64Mcg::seed_from_u64(derive(
-        settings.seed,
-        Stream::Particle,
-        settings.setup.robot_id as u64,
-    ));
-    let mut core = AdapterCore::new(settings.setup.clone(), rng).map_err(DdsError::Node)?;
-    let mut summary = Summary {
-        robot_id: settings.setup.robot_id,
-        ..Summary::default()
-    };
-    let mut malformed = WarnCounter::default();
-    let mut rejected = WarnCounter::default();
-    let mut write = WarnCounter::default();
-    let mut samples: Samples<'_> = match (&e.intensity, &e.observation) {
-        (Some(s), _) => Box::pin(s.async_stream().map(|r| {
-            r.map(|(m, _)| (m.header.stamp, m.illuminance))
-                .map_err(|e| e.to_string())
-        })),
-        (_, Some(s)) => Box::pin(s.async_stream().map(|r| {
-            r.map(|(m, _)| (m.header.stamp, m.intensity))
-                .map_err(|e| e.to_string())
-        })),
-        (None, None) => Box::pin(futures::stream::pending()),
-    };
-    // The neighbours' states are read by a task of their own: `select!` polls every branch
-    // whenever the loop wakes (once per control step, for the intensity sample), and each
-    // poll of a reliable DDS stream walks the sequence numbers of every writer on the topic
-    // (50 adapters). Profiled in the one-process launch, that walk was the adapters' largest
-    // cost from iteration 1 on (BENCHMARKS.md, "Neighbours' states in a task of their own").
-    // The task wakes only when a state arrives; the bounded channel keeps the reader's
-    // back-pressure.
-    let (states_tx, mut states) = tokio::sync::mpsc::channel(STATES_DEPTH);
-    let states_in = e.states_in.take();
-    let forward_states = tokio::task::spawn_local(async move {
-        let Some(states_in) = states_in else { return };
-        let mut stream = Box::pin(states_in.async_stream());
-        while let Some(item) = stream.next().await {
-            let item = item.map(|(m, _info)| m).map_err(|e| e.to_string());
-            if states_tx.send(item).await.is_err() {
-                break;
-            }
-        }
-    });
-
-    let setup = &settings.setup;
-    // A recorder in this process records what the node writes, at the sim time of the
-    // sample it was decided on.
-    let tap = settings.tap.as_ref();
-    let tapped_assign =
-        tap.and_then(|t| t.topic::<SearchParameters>(ns, "search_parameters", &shared::latched()));
-    let tapped_state = tap.and_then(|t| t.topic::<ParticleState>(topic_ns, topic_base, &qos));
-    let mut now_ns = 0u64;
-    let (assign, states_out) = (&e.assign, &e.states_out);
-    let carry_out = |outs: Vec<Output>,
-                     now_ns: u64,
-                     summary: &mut Summary,
-                     write: &mut WarnCounter| {
+impl Outlet<'_> {
+    fn carry(&mut self, outs: Vec<Output>, now_ns: u64, summary: &mut Summary) {
+        let log = self.log;
         for o in outs {
-            summary.record(&o, setup);
+            summary.record(&o, self.setup);
             match o {
                 Output::Assign(a) => {
-                    if let Some(tap) = tap {
-                        tap.record(tapped_assign, now_ns, &a);
+                    if let Some(tap) = self.tap {
+                        tap.record(self.tapped_assign, now_ns, &a);
                     }
-                    if let Err(e) = assign.publish(a) {
-                        write.warn(log, || format!("search_parameters: {e:?}"));
+                    if let Err(e) = self.assign.publish(a) {
+                        self.write.warn(log, || format!("search_parameters: {e:?}"));
                     }
                 }
                 Output::Broadcast(b) => {
-                    if let Some(tap) = tap {
-                        tap.record(tapped_state, now_ns, &b);
+                    if let Some(tap) = self.tap {
+                        tap.record(self.tapped_state, now_ns, &b);
                     }
-                    if let Err(e) = states_out.publish(b) {
-                        write.warn(log, || format!("particle state: {e:?}"));
+                    if let Err(e) = self.states_out.publish(b) {
+                        self.write.warn(log, || format!("particle state: {e:?}"));
                     }
                 }
                 Output::Evaluated { .. } => {}
@@ -182,16 +125,98 @@ pub async fn run(
                 }),
             }
         }
-    };
-    if *stop.borrow() {
-        forward_states.abort();
-        return Ok(summary);
     }
+}
+
+/// The fitness samples, `(stamp, value)`, from whichever reader `--fitness-from` made.
+type Samples<'a> = std::pin::Pin<Box<dyn futures::Stream<Item = Result<(Time, f64), String>> + 'a>>;
+
+fn samples(e: &Endpoints) -> Samples<'_> {
+    match (&e.intensity, &e.observation) {
+        (Some(s), _) => Box::pin(s.async_stream().map(|r| {
+            r.map(|(m, _)| (m.header.stamp, m.illuminance))
+                .map_err(|e| e.to_string())
+        })),
+        (_, Some(s)) => Box::pin(s.async_stream().map(|r| {
+            r.map(|(m, _)| (m.header.stamp, m.intensity))
+                .map_err(|e| e.to_string())
+        })),
+        (None, None) => Box::pin(futures::stream::pending()),
+    }
+}
+
+/// The neighbours' states are read by a task of their own: `select!` polls every branch
+/// whenever the loop wakes (once per control step, for the intensity sample), and each
+/// poll of a reliable DDS stream walks the sequence numbers of every writer on the topic
+/// (50 adapters). Profiled in the one-process launch, that walk was the adapters' largest
+/// cost from iteration 1 on (BENCHMARKS.md, "Neighbours' states in a task of their own").
+/// The task wakes only when a state arrives; the bounded channel keeps the reader's
+/// back-pressure.
+fn forward_states(
+    states_in: Option<Subscription<ParticleState>>,
+) -> (
+    tokio::sync::mpsc::Receiver<Result<ParticleState, String>>,
+    tokio::task::JoinHandle<()>,
+) {
+    let (states_tx, states) = tokio::sync::mpsc::channel(STATES_DEPTH);
+    let task = tokio::task::spawn_local(async move {
+        let Some(states_in) = states_in else { return };
+        let mut stream = Box::pin(states_in.async_stream());
+        while let Some(item) = stream.next().await {
+            let item = item.map(|(m, _info)| m).map_err(|e| e.to_string());
+            if states_tx.send(item).await.is_err() {
+                break;
+            }
+        }
+    });
+    (states, task)
+}
+
+/// Run the node in `context` until `stop` turns true (or its sender is dropped). Needs a
+/// tokio `LocalSet` (the neighbours' states are read by a local task).
+pub async fn run(
+    context: Context,
+    settings: Settings,
+    mut stop: watch::Receiver<bool>,
+) -> Result<Summary, DdsError> {
+    let mut e = endpoints(&context, &settings)?;
+    let log = &*e.base.log;
+    let ns = settings.namespace.as_str();
+    let (topic_ns, topic_base) = NEIGHBOURHOOD_TOPIC;
+    let rng = Pcg64Mcg::seed_from_u64(derive(
+        settings.seed,
+        Stream::Particle,
+        settings.setup.robot_id as u64,
+    ));
+    let mut core = AdapterCore::new(settings.setup.clone(), rng).map_err(DdsError::Node)?;
+    let mut summary = Summary {
+        robot_id: settings.setup.robot_id,
+        ..Summary::default()
+    };
+    let mut malformed = WarnCounter::default();
+    let mut rejected = WarnCounter::default();
+    let (mut states, forward) = forward_states(e.states_in.take());
+    let mut unresponsive_stream = Box::pin(e.unresponsive.async_stream());
+    let mut samples = samples(&e);
+    let tap = settings.tap.as_ref();
+    let mut out = Outlet {
+        setup: &settings.setup,
+        assign: &e.assign,
+        states_out: &e.states_out,
+        log,
+        tap,
+        tapped_assign: tap
+            .and_then(|t| t.topic::<SearchParameters>(ns, "search_parameters", &shared::latched())),
+        tapped_state: tap
+            .and_then(|t| t.topic::<ParticleState>(topic_ns, topic_base, &shared::reliable(10))),
+        write: WarnCounter::default(),
+    };
+    let mut now_ns = 0u64;
     let mut failure = None;
-    loop {
+    while !*stop.borrow() {
         tokio::select! {
             changed = stop.changed() => {
-                if changed.is_err() || *stop.borrow() {
+                if changed.is_err() {
                     break;
                 }
             }
@@ -202,7 +227,7 @@ pub async fn run(
                         summary.samples += 1;
                         now_ns = shared::time_ns(stamp);
                         match core.on_sample(stamp, value) {
-                            Ok(outs) => carry_out(outs, now_ns, &mut summary, &mut write),
+                            Ok(outs) => out.carry(outs, now_ns, &mut summary),
                             Err(e) => {
                                 failure = Some(DdsError::Node(format!("adapter: {e}")));
                                 break;
@@ -218,7 +243,7 @@ pub async fn run(
                     Ok(m) => match core.on_neighbour(&m) {
                         Ok(outs) => {
                             summary.neighbour_states_used += 1;
-                            carry_out(outs, now_ns, &mut summary, &mut write);
+                            out.carry(outs, now_ns, &mut summary);
                         }
                         Err(Rejected::NotANeighbour(_)) => {}
                         Err(e) => {
@@ -238,18 +263,18 @@ pub async fn run(
                     Ok((m, _)) => {
                         summary.unresponsive_updates += 1;
                         let outs = core.on_unresponsive(&m.robots);
-                        carry_out(outs, now_ns, &mut summary, &mut write);
+                        out.carry(outs, now_ns, &mut summary);
                     }
                     Err(e) => malformed.warn(log, || format!("unresponsive robots dropped: {e}")),
                 }
             }
         }
     }
-    forward_states.abort();
+    forward.abort();
     if let Some(e) = failure {
         return Err(e);
     }
     summary.malformed_messages = malformed.count;
-    summary.write_errors = write.count;
+    summary.write_errors = out.write.count;
     Ok(summary)
 }
