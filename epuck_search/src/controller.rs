@@ -334,6 +334,7 @@ impl SearchController {
             self.stats.invalid_observations += 1;
             return VelocityCommand::STOP;
         }
+        self.strategy.observe(obs);
         let pose = obs.pose;
         match &mut self.memory {
             None => {

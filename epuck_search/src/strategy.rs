@@ -101,6 +101,11 @@ pub trait SearchStrategy: fmt::Debug + Send + Sync {
     /// leg starts here, along the robot's heading.
     fn begin(&mut self, obs: &Observation, rng: &mut dyn Rng);
 
+    /// Every valid observation, before the mover acts on it (and before
+    /// [`begin`](Self::begin) on the first): for a strategy that remembers what it sensed
+    /// between leg ends. Draws nothing. Default: nothing.
+    fn observe(&mut self, _obs: &Observation) {}
+
     /// The length the leg in progress must reach (odometry travel) before its end.
     fn leg_length_m(&self) -> f64;
 

@@ -14,7 +14,7 @@
 
 use epuck_interfaces::robot::{
     NeighbourReading, NeighbourSensor, Observation, PROXIMITY_SENSORS, Pose2, ProximityReadings,
-    VelocityCommand, WheelSpeeds, wrap_angle,
+    ReportedBest, VelocityCommand, WheelSpeeds, wrap_angle,
 };
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
@@ -60,6 +60,11 @@ pub struct World {
     /// What each robot shares over relative localisation when its controller says
     /// ([`World::set_shared_intensity`]); `None`: its latest sensed intensity.
     shared: Vec<Option<f64>>,
+    /// Where each robot sensed the highest intensity since its evaluation began
+    /// ([`World::reset_best`]): what it reports over relative localisation. Kept by the
+    /// world from the intensity it senses, as the shared intensity is, so the in-process
+    /// run and the simulator node report the same without a topic from the robots.
+    best: Vec<ReportedBest>,
     proximity: Vec<ProximityReadings>,
     /// Nearest hit per sensor this step (scratch).
     ray_hits: Vec<[f64; PROXIMITY_SENSORS]>,
@@ -144,6 +149,7 @@ impl World {
             ],
             intensity: vec![0.0; n],
             shared: vec![None; n],
+            best: vec![ReportedBest::NONE; n],
             proximity: vec![[clear; PROXIMITY_SENSORS]; n],
             ray_hits: vec![[f64::INFINITY; PROXIMITY_SENSORS]; n],
             sees_something: vec![false; n],
@@ -373,11 +379,19 @@ impl World {
                 let d2 = (self.x[i] - target.x_m).powi(2) + (self.y[i] - target.y_m).powi(2);
                 sum += target.power / d2.max(f64::MIN_POSITIVE);
             }
-            self.intensity[i] = match emission.cap_applies_to {
+            let sensed = match emission.cap_applies_to {
                 IntensityCap::SensingAndFitness => sum.min(emission.max_intensity),
                 // The fitness meter caps its samples itself.
                 IntensityCap::FitnessOnly => sum,
             };
+            self.intensity[i] = sensed;
+            if sensed > self.best[i].intensity {
+                self.best[i] = ReportedBest {
+                    x_m: self.x[i],
+                    y_m: self.y[i],
+                    intensity: sensed,
+                };
+            }
         }
         self.sense_proximity();
     }
@@ -608,6 +622,32 @@ impl World {
             range_m: d2.sqrt(),
             bearing_rad: wrap_angle(dy.atan2(dx) - self.heading[i]),
             intensity: self.shared_intensity(j),
+            best: self.best[j],
+        }
+    }
+
+    /// What robot `i` reports as its best place since its evaluation began.
+    pub fn reported_best(&self, i: usize) -> ReportedBest {
+        self.best[i]
+    }
+
+    /// Robot `i`'s evaluation begins: its best place is where it is now, with the
+    /// intensity it sensed last (what its controller sees at its first step). An index out
+    /// of range is ignored.
+    pub fn reset_best(&mut self, i: usize) {
+        if let Some(best) = self.best.get_mut(i) {
+            *best = ReportedBest {
+                x_m: self.x[i],
+                y_m: self.y[i],
+                intensity: self.intensity[i],
+            };
+        }
+    }
+
+    /// Every robot's evaluation begins ([`Self::reset_best`] for each).
+    pub fn reset_bests(&mut self) {
+        for i in 0..self.best.len() {
+            self.reset_best(i);
         }
     }
 

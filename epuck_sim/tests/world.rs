@@ -594,3 +594,66 @@ proptest! {
         }
     }
 }
+
+/// What a robot reports as its best place is where it sensed the highest intensity since
+/// its evaluation began (`reset_best`), kept every step from the intensity it senses, and
+/// its neighbours read it over relative localisation.
+#[test]
+fn reported_best_is_the_brightest_place_sensed_since_the_reset() {
+    let mut c = config(2);
+    c.emission.noise_sigma = 0.0;
+    let mut world = World::new(c, 1, 10.0, 3).unwrap();
+    world.set_target(
+        0,
+        Target {
+            x_m: 3.0,
+            y_m: 2.0,
+            power: 10.0,
+        },
+    );
+    let at = |x_m, y_m| Pose2 {
+        x_m,
+        y_m,
+        heading_rad: 0.0,
+    };
+    // 0.3 m beside the target's line: never within the found radius, never at the cap.
+    world.set_pose(0, at(0.5, 2.3));
+    world.set_pose(1, at(0.5, 0.5));
+    world.step(&[VelocityCommand::STOP; 2]).unwrap();
+    world.reset_bests();
+    let start = world.reported_best(0);
+    assert_eq!((start.x_m, start.y_m), (0.5, 2.3));
+    assert_eq!(start.intensity, world.intensity(0));
+    // Along the target, and past it: the best is the closest place.
+    let mut closest = (f64::INFINITY, 0.0);
+    for _ in 0..400 {
+        world
+            .step(&[
+                VelocityCommand {
+                    linear_m_s: 0.12,
+                    angular_rad_s: 0.0,
+                },
+                VelocityCommand::STOP,
+            ])
+            .unwrap();
+        let p = world.pose(0);
+        let d = (p.x_m - 3.0).hypot(p.y_m - 2.0);
+        if d < closest.0 {
+            closest = (d, p.x_m);
+        }
+    }
+    let best = world.reported_best(0);
+    assert!(world.pose(0).x_m > 3.5, "drove past the target");
+    assert!(
+        (best.x_m - closest.1).abs() < 1e-12,
+        "{best:?} vs {closest:?}"
+    );
+    assert!(best.intensity > world.intensity(0));
+    let mut heard = vec![];
+    world.for_each_neighbour(1, 10.0, &mut |r| heard.push(r.best));
+    assert_eq!(heard, vec![best]);
+    // The next evaluation starts from where the robot is.
+    world.reset_best(0);
+    assert_eq!(world.reported_best(0).x_m, world.pose(0).x_m);
+    world.reset_best(9); // no such robot: ignored
+}

@@ -164,7 +164,7 @@ pub struct Activity {
 /// One robot seen by the relative-localisation (range-and-bearing) board, with the emission
 /// intensity it last shared (§3: robots "continually share their current position and most
 /// recent perceived emission intensity").
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct NeighbourReading {
     /// The robot seen: its index, as in the namespace `epuck_<robot_id>` (a controller may
     /// say whom it follows; it decides by range, bearing and intensity only).
@@ -175,6 +175,47 @@ pub struct NeighbourReading {
     pub bearing_rad: f64,
     /// The other robot's most recent perceived intensity.
     pub intensity: f64,
+    /// The best place the other robot reports having sensed since its evaluation began
+    /// (what a PSO-inspired search is attracted to; the other strategies ignore it).
+    pub best: ReportedBest,
+}
+
+/// Where a robot sensed the highest intensity since its evaluation began, in its odometry
+/// frame, and that intensity: what it reports over the range-and-bearing board's
+/// communication channel (§3's boards carry data as well as range and bearing).
+///
+/// In simulation every robot's odometry is exact and starts in the arena's frame, so a
+/// neighbour's report is in ours. On a real robot each robot's odometry drifts (the error
+/// grows with the distance driven) and starts wherever the robot was switched on: a
+/// report then needs a common frame (or a conversion through the board's range and
+/// bearing) that this model does not provide.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ReportedBest {
+    pub x_m: f64,
+    pub y_m: f64,
+    /// `-inf`: nothing reported. (A real robot's driver that does not send it leaves 0 at
+    /// the origin in the message, which never beats a sensed intensity: they are >= 0.)
+    pub intensity: f64,
+}
+
+impl ReportedBest {
+    /// Nothing reported.
+    pub const NONE: Self = Self {
+        x_m: 0.0,
+        y_m: 0.0,
+        intensity: f64::NEG_INFINITY,
+    };
+
+    /// Whether this is a report a strategy can use: every field finite.
+    pub fn is_reported(&self) -> bool {
+        self.intensity.is_finite() && self.x_m.is_finite() && self.y_m.is_finite()
+    }
+}
+
+impl Default for ReportedBest {
+    fn default() -> Self {
+        Self::NONE
+    }
 }
 
 /// The relative-localisation sensor. A controller asks it only when it needs it (when it
@@ -318,12 +359,14 @@ mod tests {
                 range_m: 0.5,
                 bearing_rad: 0.0,
                 intensity: 1.0,
+                best: ReportedBest::NONE,
             },
             NeighbourReading {
                 robot_id: 1,
                 range_m: 2.0,
                 bearing_rad: 0.0,
                 intensity: 2.0,
+                best: ReportedBest::NONE,
             },
         ];
         let mut seen = vec![];

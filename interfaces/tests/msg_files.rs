@@ -184,6 +184,9 @@ fn samples() -> Vec<(&'static str, Vec<Field>)> {
         range_m: 0.5,
         bearing_rad: 1.0,
         intensity: 12.0,
+        best_x_m: 1.5,
+        best_y_m: 2.5,
+        best_intensity: 30.0,
     };
     vec![
         entry(ParticleState {

@@ -116,13 +116,14 @@ fn same_science(report: &Value, rd: &[csv::StringRecord], rl: &[csv::StringRecor
 
 /// Every other strategy over DDS (search nodes built by the same registry, parameters in
 /// `search_parameters.values`, the adapters' particles of the strategy's dimension: 1 for
-/// the random walk and the sweep, 2 for the Lévy walk) gives the in-process run's
-/// iterations.csv for the same seed, as the chemotaxis does above.
+/// the random walk and the sweep, 2 for the Lévy walk, 5 for the PSO-inspired search,
+/// whose robots hear their neighbours' best places in `relative_localisation`) gives the
+/// in-process run's iterations.csv for the same seed, as the chemotaxis does above.
 #[test]
 fn every_strategy_runs_over_dds_as_in_process() {
     require_private_netns();
     let tmp = tempfile::tempdir().unwrap();
-    for strategy in ["random_walk", "levy", "sweep"] {
+    for strategy in ["random_walk", "levy", "sweep", "pso_motion"] {
         let (dds, local) = (
             tmp.path().join(format!("{strategy}-dds")),
             tmp.path().join(format!("{strategy}-local")),
@@ -159,6 +160,9 @@ fn every_strategy_runs_over_dds_as_in_process() {
         let expected = match strategy {
             "levy" => "exponent_mean,scale_m_mean",
             "sweep" => "lane_spacing_m_mean",
+            "pso_motion" => {
+                "inertia_mean,own_weight_mean,neighbour_weight_mean,range_m_mean,max_leg_m_mean"
+            }
             _ => "step_size_m_mean",
         };
         assert!(header.contains(expected), "{strategy}: {header}");

@@ -361,7 +361,8 @@ proptest::proptest! {
 }
 
 /// The PSO adapts a strategy whose parameter count is not the chemotaxis' four: the Lévy
-/// walk's two (exponent, scale), the random walk's and the sweep's one, on the shared clock and on every
+/// walk's two (exponent, scale), the random walk's and the sweep's one, the PSO-inspired
+/// search's five (inertia, two weights, range, longest leg), on the shared clock and on every
 /// robot's own clock, with the same results on both; the particles have the strategy's
 /// dimension, every robot runs parameters inside the strategy's ranges, and the swarm moves
 /// them (the last iteration's means differ from the first's).
@@ -372,6 +373,7 @@ fn the_pso_adapts_strategies_of_other_dimensions_on_both_clocks() {
         (Strategy::Levy, 2),
         (Strategy::RandomWalk, 1),
         (Strategy::Sweep, 1),
+        (Strategy::PsoMotion, 5),
     ] {
         let mut shared_clock = small(10, 5);
         shared_clock.model.controller.strategy = strategy;
@@ -425,6 +427,13 @@ fn strategy_configuration_errors_name_what_is_wrong() {
         e.contains("pso.dimensions") && e.contains("exponent, scale_m"),
         "{e}"
     );
+    let e = err("[strategies.pso_motion]\nmax_leg_m = [0.01, 1.0]\n");
+    assert!(
+        e.contains("strategies.pso_motion") && e.contains("min_leg_m"),
+        "{e}"
+    );
+    let e = err("[strategies.pso_motion]\ninertia = [-0.5, 1.0]\n");
+    assert!(e.contains("inertia"), "{e}");
     // An old file's dimensions = 4 for the chemotaxis is still read.
     let c = ExperimentConfig::from_toml("[pso]\ndimensions = 4\n").unwrap();
     assert_eq!(c.pso_params().dimensions, 4);

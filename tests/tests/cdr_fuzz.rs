@@ -88,6 +88,9 @@ fn hostile_bytes_never_panic_in_any_subscribed_type() {
         range_m: 0.5,
         bearing_rad: 1.0,
         intensity: 40.0,
+        best_x_m: 1.5,
+        best_y_m: 2.5,
+        best_intensity: 60.0,
     };
     let observation = Observation {
         neighbours: vec![reading; 3],

@@ -435,6 +435,9 @@ fn cases() -> Vec<Case> {
         range_m: 1.25,
         bearing_rad: -2.5,
         intensity: 123.5,
+        best_x_m: 2.75,
+        best_y_m: -0.125,
+        best_intensity: 201.5,
     };
     vec![
         case(Time::new(1_700_000_123, 987_654_321), &[]),
@@ -613,6 +616,9 @@ fn cases() -> Vec<Case> {
                         range_m: 3.5,
                         bearing_rad: 0.75,
                         intensity: 17.0,
+                        best_x_m: 0.5,
+                        best_y_m: 3.25,
+                        best_intensity: 19.0,
                     },
                 ],
             },

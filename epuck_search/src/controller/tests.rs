@@ -100,6 +100,7 @@ impl World {
                     range_m: dx.hypot(dy),
                     bearing_rad: wrap_angle(dy.atan2(dx) - self.pose.heading_rad),
                     intensity,
+                    best: Default::default(),
                 }
             })
             .collect()
@@ -200,6 +201,7 @@ fn reading(range: f64, bearing: f64, intensity: f64) -> NeighbourReading {
         range_m: range,
         bearing_rad: bearing,
         intensity,
+        best: Default::default(),
     }
 }
 
@@ -635,6 +637,7 @@ fn invalid_params_never_panic() {
         range_m: 0.1,
         bearing_rad: 0.0,
         intensity: 99.0,
+        best: Default::default(),
     }]);
     for i in 0..10 {
         let cmd = ctrl.step(&obs_at(i as f64, 0.0, 10.0, &near), &mut rng);

@@ -8,6 +8,7 @@ pub mod sweep;
 
 pub use chemotaxis::Chemotaxis;
 pub use levy::LevyWalk;
+pub use pso_motion::PsoMotionSearch;
 pub use random_walk::RandomWalk;
 pub use sweep::Sweep;
 
@@ -39,5 +40,9 @@ pub fn build(
         Strategy::RandomWalk => Box::new(RandomWalk::new(v[0])),
         Strategy::Levy => Box::new(LevyWalk::new([v[0], v[1]], settings.levy.max_run_m)?),
         Strategy::Sweep => Box::new(Sweep::new(v[0], *robot, settings.sweep.margin_m)?),
+        Strategy::PsoMotion => Box::new(PsoMotionSearch::new(
+            [v[0], v[1], v[2], v[3], v[4]],
+            settings.pso_motion.min_leg_m,
+        )?),
     })
 }

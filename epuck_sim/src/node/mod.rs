@@ -24,7 +24,7 @@
 //! | `<ns>/odom` | nav_msgs/Odometry | out | ground-truth pose in frame `odom` (the arena), body twist, child frame `<ns>/base_link` |
 //! | `<ns>/intensity` | sensor_msgs/Illuminance | out | `illuminance` = perceived emission intensity (§4.1) |
 //! | `<ns>/ps0`..`ps7` | sensor_msgs/Range | out | IR proximity as a distance from the sensor (INFRARED; `+inf` = nothing in range) |
-//! | `<ns>/relative_localisation` | epuck_interfaces/RelativeLocalisation | out | every other robot within the board's range: id, range, bearing, shared intensity |
+//! | `<ns>/relative_localisation` | epuck_interfaces/RelativeLocalisation | out | every other robot within the board's range: id, range, bearing, shared intensity, reported best place |
 //! | `<ns>/observation` | epuck_interfaces/Observation | out | all of the above in one message, unrounded (raw IR values): what a search node reads |
 //! | `<ns>/cmd_vel` | geometry_msgs/Twist | in | `linear.x`, `angular.z`; non-finite commands rejected |
 //!

@@ -357,6 +357,7 @@ mod tests {
                 range_m: 0.3,
                 bearing_rad: 0.1,
                 intensity: 7.0,
+                ..NeighbourReading::default()
             }],
         };
         core.on_neighbours(&seen).unwrap();

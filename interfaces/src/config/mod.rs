@@ -289,6 +289,10 @@ impl ExperimentConfig {
             .sweep
             .validate(self.world.arena.width_m, self.world.arena.height_m)
             .map_err(|e| ConfigError::invalid("strategies.sweep", e.to_string()))?;
+        self.strategies
+            .pso_motion
+            .validate()
+            .map_err(|e| ConfigError::invalid("strategies.pso_motion", e.to_string()))?;
         self.pso_params().validate()?;
         let space = self.search_space();
         if let Some(stated) = self.pso.stated_dimensions

@@ -84,6 +84,39 @@ const SWEEP_PARAMS: [ParamSpec; 1] = [ParamSpec {
     valid: "must be > 0",
 }];
 
+const PSO_MOTION_PARAMS: [ParamSpec; 5] = [
+    ParamSpec {
+        name: "inertia",
+        unit: "",
+        about: "w: how much of the last leg carries into the next (the §2 update's inertia)",
+        valid: "must be >= 0",
+    },
+    ParamSpec {
+        name: "own_weight",
+        unit: "",
+        about: "attraction to the best place the robot itself sensed in this evaluation",
+        valid: "must be >= 0",
+    },
+    ParamSpec {
+        name: "neighbour_weight",
+        unit: "",
+        about: "attraction to the best place a neighbour within range_m reported",
+        valid: "must be >= 0",
+    },
+    ParamSpec {
+        name: "range_m",
+        unit: "m",
+        about: "neighbours within this range are heard (the board's own range caps it)",
+        valid: "must be >= 0",
+    },
+    ParamSpec {
+        name: "max_leg_m",
+        unit: "m",
+        about: "the longest leg (a particle's velocity clamp)",
+        valid: "must be > strategies.pso_motion.min_leg_m",
+    },
+];
+
 /// The search a robot runs: what it does at each step end. Every strategy drives the same
 /// straight steps, turns and avoids obstacles the same way (the mover), and shares the same
 /// intensity with its neighbours.
@@ -106,11 +139,22 @@ pub enum Strategy {
     /// frame: the robot's odometry is taken to be the arena's (exact in simulation; on a
     /// real robot it drifts).
     Sweep,
+    /// PSO-inspired physical search (the line of work §6 asks to compare with): each robot
+    /// moves like a particle, its legs from inertia and attractions to the best place it
+    /// sensed and the best place a neighbour reported (`[strategies.pso_motion]`). Needs
+    /// positions: odometry, exact in simulation (on a real robot it drifts).
+    PsoMotion,
 }
 
 impl Strategy {
     /// Every strategy, in the order tables and figures list them.
-    pub const ALL: [Strategy; 4] = [Self::Chemotaxis, Self::RandomWalk, Self::Levy, Self::Sweep];
+    pub const ALL: [Strategy; 5] = [
+        Self::Chemotaxis,
+        Self::RandomWalk,
+        Self::Levy,
+        Self::Sweep,
+        Self::PsoMotion,
+    ];
 
     /// The name the configuration uses (serde's, checked by a test).
     pub const fn name(self) -> &'static str {
@@ -119,6 +163,7 @@ impl Strategy {
             Self::RandomWalk => "random_walk",
             Self::Levy => "levy",
             Self::Sweep => "sweep",
+            Self::PsoMotion => "pso_motion",
         }
     }
 
@@ -129,6 +174,7 @@ impl Strategy {
             Self::RandomWalk => &RANDOM_WALK_PARAMS,
             Self::Levy => &LEVY_PARAMS,
             Self::Sweep => &SWEEP_PARAMS,
+            Self::PsoMotion => &PSO_MOTION_PARAMS,
         }
     }
 
@@ -246,6 +292,75 @@ impl SweepConfig {
     }
 }
 
+/// `[strategies.pso_motion]`: the PSO-inspired search's ranges and its fixed shortest leg.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PsoMotionConfig {
+    /// Range of the inertia. Default `[0, 1]`, around the paper's own PSO inertia (§2, 0.6).
+    #[serde(deserialize_with = "super::exact::array")]
+    pub inertia: [f64; 2],
+    /// Range of the attraction to the robot's own best. Default `[0, 2]`: up to the paper's
+    /// personal weight (§2).
+    #[serde(deserialize_with = "super::exact::array")]
+    pub own_weight: [f64; 2],
+    /// Range of the attraction to a neighbour's best. Default `[0, 2]`: up to the paper's
+    /// neighbourhood weight (§2).
+    #[serde(deserialize_with = "super::exact::array")]
+    pub neighbour_weight: [f64; 2],
+    /// Range of the hearing range. Default: the paper's `RL_RANGE` range (§4.1), the same
+    /// board.
+    #[serde(deserialize_with = "super::exact::array")]
+    pub range_m: [f64; 2],
+    /// Range of the longest leg. Default: the paper's `STEP_SIZE` range (§4.1).
+    #[serde(deserialize_with = "super::exact::array")]
+    pub max_leg_m: [f64; 2],
+    /// The shortest leg (not tuned): a particle that has stopped still drives this far, so
+    /// that it keeps sensing. Default 0.05 m, half the found radius (§4.1).
+    pub min_leg_m: f64,
+}
+
+impl Default for PsoMotionConfig {
+    fn default() -> Self {
+        Self {
+            inertia: [0.0, 1.0],
+            own_weight: [0.0, paper::PSO_PERSONAL_WEIGHT],
+            neighbour_weight: [0.0, paper::PSO_NEIGHBOURHOOD_WEIGHT],
+            range_m: paper::RL_RANGE_RANGE_M,
+            max_leg_m: paper::STEP_SIZE_RANGE_M,
+            min_leg_m: paper::FOUND_RADIUS_M / 2.0,
+        }
+    }
+}
+
+impl PsoMotionConfig {
+    /// Finite ranges `min <= max` of values >= 0, and legs longer than the shortest.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let ranges = [
+            ("inertia", self.inertia),
+            ("own_weight", self.own_weight),
+            ("neighbour_weight", self.neighbour_weight),
+            ("range_m", self.range_m),
+            ("max_leg_m", self.max_leg_m),
+        ];
+        for (name, [min, max]) in ranges {
+            if !(min.is_finite() && max.is_finite() && min >= 0.0 && min <= max) {
+                return Err(ParamError::InvalidRange { name, min, max });
+            }
+        }
+        let m = self.min_leg_m;
+        if !(m.is_finite() && m > 0.0 && m < self.max_leg_m[0]) {
+            return Err(ParamError::Strategy {
+                strategy: Strategy::PsoMotion.name(),
+                reason: format!(
+                    "min_leg_m ({m}) must be > 0 and below the shortest max_leg_m ({})",
+                    self.max_leg_m[0]
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
 /// `[strategies]`: the ranges and fixed settings of the strategies that are not the paper's
 /// (the chemotaxis' ranges are `[param_ranges]`, §4.1).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
@@ -253,6 +368,7 @@ impl SweepConfig {
 pub struct StrategiesConfig {
     pub levy: LevyConfig,
     pub sweep: SweepConfig,
+    pub pso_motion: PsoMotionConfig,
 }
 
 /// The PSO's search space: a strategy's parameters with their ranges. A particle has one
@@ -271,6 +387,16 @@ impl SearchSpace {
             Strategy::RandomWalk => vec![chemotaxis.step_size_m],
             Strategy::Levy => vec![others.levy.exponent, others.levy.scale_m],
             Strategy::Sweep => vec![others.sweep.lane_spacing_m],
+            Strategy::PsoMotion => {
+                let p = &others.pso_motion;
+                vec![
+                    p.inertia,
+                    p.own_weight,
+                    p.neighbour_weight,
+                    p.range_m,
+                    p.max_leg_m,
+                ]
+            }
         };
         Self { strategy, ranges }
     }
@@ -414,7 +540,9 @@ impl StrategyParams {
 
     /// Check values that arrive from outside (a file, a flag): the strategy can run them.
     /// The chemotaxis: [`SearchParams::validate`]; the random walk: a step size > 0; the
-    /// Lévy walk: μ ≥ 1 and `0 < scale_m < settings.levy.max_run_m`.
+    /// Lévy walk: μ ≥ 1 and `0 < scale_m < settings.levy.max_run_m`; the sweep: a lane
+    /// spacing > 0; the PSO-inspired search: every value ≥ 0 and `max_leg_m` above
+    /// `settings.pso_motion.min_leg_m`.
     pub fn validate(&self, settings: &StrategiesConfig) -> Result<(), ParamError> {
         let v = &self.values;
         match self.strategy {
@@ -441,6 +569,22 @@ impl StrategyParams {
                 strategy: Strategy::Sweep.name(),
                 reason: format!("lane_spacing_m must be > 0, got {}", v[0]),
             }),
+            Strategy::PsoMotion => {
+                let min_leg_m = settings.pso_motion.min_leg_m;
+                match PSO_MOTION_PARAMS.iter().zip(v).find(|&(spec, &x)| {
+                    if spec.name == "max_leg_m" {
+                        x <= min_leg_m
+                    } else {
+                        x < 0.0
+                    }
+                }) {
+                    None => Ok(()),
+                    Some((spec, x)) => Err(ParamError::Strategy {
+                        strategy: Strategy::PsoMotion.name(),
+                        reason: format!("{} {}, got {x}", spec.name, spec.valid),
+                    }),
+                }
+            }
         }
     }
 

@@ -112,13 +112,13 @@ definitions! {
         from "../../definitions/rcl_interfaces/ParameterValue.msg",
         "RIHS01_115fc089a387e23c7ecd3525c9189c379109119d6ab82e8dfbde0fdf6a7f9b68";
     "epuck_interfaces" / "NeighbourReading" from "../../msg/NeighbourReading.msg",
-        "RIHS01_e99b2ecd6c2e1b8d13866c798aa20110dbd2df4dae9dc1340021d08c28057d15";
+        "RIHS01_e0e61afae76b7c18940e073ff407d11f16a949f5e26f6d5c1c762b9b1db76f1b";
     "epuck_interfaces" / "Observation" from "../../msg/Observation.msg",
-        "RIHS01_d1a42190fccb6e7d2fd3f00dd6e9a83ea313bd2f266463e30f9d86c4593a52a2";
+        "RIHS01_0059852fa1fbe3c6fd7b5805987fb1a9763511290703238cca69498eff570c64";
     "epuck_interfaces" / "ParticleState" from "../../msg/ParticleState.msg",
         "RIHS01_9fb03c8c3a2b6e1401a9f1953babbb08577f46a82bbc329b10c646b42711a3af";
     "epuck_interfaces" / "RelativeLocalisation" from "../../msg/RelativeLocalisation.msg",
-        "RIHS01_bf2747c3d3ce1e4479728e8c1a9de544a03d7d2012cb9594f9b27481a63110c7";
+        "RIHS01_defe076a1e3800de3676cea3fde3b0e946875a4b2eb183a9c1328fb247903e56";
     "epuck_interfaces" / "SearchActivity" from "../../msg/SearchActivity.msg",
         "RIHS01_2e67ce2e8771ad30cf9b0bcee47cd7773586d78c8e5e1b0c7cf1e1a8396e6356";
     "epuck_interfaces" / "SearchParameters" from "../../msg/SearchParameters.msg",

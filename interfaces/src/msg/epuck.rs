@@ -48,6 +48,14 @@ pub struct NeighbourReading {
     pub bearing_rad: f64,
     /// The seen robot's most recent perceived emission intensity.
     pub intensity: f64,
+    /// Where the seen robot reports it sensed the highest intensity since its evaluation
+    /// began, in its odometry frame ([`robot::ReportedBest`]), metres.
+    pub best_x_m: f64,
+    pub best_y_m: f64,
+    /// That intensity; `-inf` (or NaN): nothing reported. A message's default, 0 at the
+    /// origin (ROS 2's zeros, as from a driver that does not send it), never beats an
+    /// intensity a robot sensed (they are >= 0), so it draws no robot anywhere.
+    pub best_intensity: f64,
 }
 
 impl NeighbourReading {
@@ -58,6 +66,9 @@ impl NeighbourReading {
             range_m: reading.range_m,
             bearing_rad: reading.bearing_rad,
             intensity: reading.intensity,
+            best_x_m: reading.best.x_m,
+            best_y_m: reading.best.y_m,
+            best_intensity: reading.best.intensity,
         }
     }
 }
@@ -70,6 +81,11 @@ impl From<&NeighbourReading> for robot::NeighbourReading {
             range_m: m.range_m,
             bearing_rad: m.bearing_rad,
             intensity: m.intensity,
+            best: robot::ReportedBest {
+                x_m: m.best_x_m,
+                y_m: m.best_y_m,
+                intensity: m.best_intensity,
+            },
         }
     }
 }
@@ -343,6 +359,11 @@ mod tests {
             range_m: 0.8,
             bearing_rad: -1.0,
             intensity: 42.0,
+            best: robot::ReportedBest {
+                x_m: 1.5,
+                y_m: -0.25,
+                intensity: 60.0,
+            },
         };
         let m = NeighbourReading::new(7, r);
         assert_eq!(m.robot_id, 7);

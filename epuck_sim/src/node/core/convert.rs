@@ -222,11 +222,15 @@ pub fn relative_localisation(
         let (dx, dy) = (other.x_m - me.x_m, other.y_m - me.y_m);
         let d2 = dx * dx + dy * dy;
         if d2 <= range2 {
+            let best = world.reported_best(j);
             neighbours.push(NeighbourReading {
                 robot_id: j as u32,
                 range_m: d2.sqrt(),
                 bearing_rad: wrap_angle(dy.atan2(dx) - me.heading_rad),
                 intensity: world.intensity(j),
+                best_x_m: best.x_m,
+                best_y_m: best.y_m,
+                best_intensity: best.intensity,
             });
         }
     }
@@ -535,6 +539,11 @@ mod tests {
             assert_eq!(got.bearing_rad, want.bearing_rad);
             assert_eq!(got.intensity, w.intensity(got.robot_id as usize));
             assert_eq!(got.intensity, want.intensity);
+            assert_eq!(
+                (got.best_x_m, got.best_y_m, got.best_intensity),
+                (want.best.x_m, want.best.y_m, want.best.intensity)
+            );
+            assert_eq!(want.best, w.reported_best(got.robot_id as usize));
             assert_ne!(got.robot_id, 5);
             let o = w.pose(got.robot_id as usize);
             let me = w.pose(5);

@@ -30,7 +30,9 @@ impl Session {
     pub fn new(world: crate::WorldConfig, schedule: Schedule, seed: u64) -> Result<Self, SimError> {
         let phase = schedule.phase_index(0);
         let first = schedule.phase(phase);
-        let world = World::new(world, first.targets, first.power, seed)?;
+        let mut world = World::new(world, first.targets, first.power, seed)?;
+        // The first evaluation begins here, as every later one at its boundary.
+        world.reset_bests();
         Ok(Self {
             world,
             schedule,
@@ -84,6 +86,7 @@ impl Session {
             return Ok(StepEvents::default());
         };
         self.world.begin_evaluation(&boundary, &self.schedule)?;
+        self.world.reset_bests();
         self.phase = boundary.phase;
         self.found_at_evaluation_start = self.world.targets_found();
         Ok(StepEvents {

@@ -162,6 +162,8 @@ impl Arena {
             });
         }
         self.begin_evaluation(boundary)?;
+        // Every robot's evaluation begins: what it reports as its best starts here.
+        self.world.reset_bests();
         for (i, p) in params.iter().enumerate() {
             self.assign(i, p)?;
             self.meters[i].reset();

@@ -191,6 +191,8 @@ impl OwnClocks {
                     // A fresh controller, as at the start of every shared-clock evaluation.
                     let params = arena.config.search_space().scale(&candidate)?;
                     arena.assign(i, &params)?;
+                    // This robot's evaluation begins (on its own clock): its best too.
+                    arena.world.reset_best(i);
                     if arena.shares_intensity() {
                         arena.world.set_shared_intensity(i, None);
                     }
