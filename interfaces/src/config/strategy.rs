@@ -179,10 +179,13 @@ impl Strategy {
     }
 
     /// Whether it needs to know where it is in the arena (a global frame), beyond
-    /// odometry and relative localisation: only the sweep. Comparisons of strategies that
-    /// assume local sensing only must say when they include it.
+    /// relative localisation: the sweep (its strip's place), and the PSO-inspired search
+    /// (places remembered by odometry and neighbours' places taken to be in its own frame,
+    /// true only when every robot's odometry is exact and starts in the arena's frame, as
+    /// in simulation). Comparisons of strategies that assume local sensing only must say
+    /// when they include them.
     pub fn needs_global_frame(self) -> bool {
-        self == Self::Sweep
+        matches!(self, Self::Sweep | Self::PsoMotion)
     }
 }
 
