@@ -14,7 +14,8 @@ fn swarm(args: &[&str]) -> Output {
 }
 
 /// Every strategy, both scenarios, ibest and gbest, 2 runs of 6 robots (so a fifth is one
-/// robot), small landscapes (16 points), 4 evaluations per fixed controller.
+/// robot), small landscapes (at most 32 points: 2 levels of the PSO-inspired search's 5
+/// parameters), 4 evaluations per fixed controller.
 const TINY: [&str; 19] = [
     "--robots",
     "6",
@@ -25,7 +26,7 @@ const TINY: [&str; 19] = [
     "--runs",
     "2",
     "--landscape-points",
-    "16",
+    "32",
     "--landscape-evaluations",
     "1",
     "--fixed-evaluations",
@@ -97,21 +98,22 @@ fn compare_tiny_end_to_end_threads_and_shards() {
     let dir = tempfile::tempdir().unwrap();
     let one = dir.path().join("one");
     let stdout = ok(&compare(&one, &["--threads", "1"]));
-    assert!(stdout.contains("compared 4 strategies"), "{stdout}");
+    assert!(stdout.contains("compared 5 strategies"), "{stdout}");
     let reference = outputs(&one);
-    // 2 scenarios × 4 strategies × 2 conditions × (3 fixed + 2 × 2 adapted) controllers.
+    // 2 scenarios × 5 strategies × 2 conditions × (3 fixed + 2 × 2 adapted) controllers.
     let csv = String::from_utf8(reference[0].1.clone()).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 2 * 4 * 2 * 7, "{csv}");
+    assert_eq!(csv.lines().count(), 1 + 2 * 5 * 2 * 7, "{csv}");
     for needle in [
         "static,chemotaxis,false,all-robots,initial random population,10,",
         "non-static,sweep,true,fifth-lost,\"adapted gbest, best found\",2,",
         "static,levy,false,all-robots,best fixed (for group fitness),4,",
+        "static,pso_motion,true,all-robots,best fixed (for individual fitness),4,",
     ] {
         assert!(csv.contains(needle), "{needle} not in {csv}");
     }
-    // curves: 4 strategies × 2 conditions × 2 scenarios × 2 neighbourhoods × 4 iterations.
+    // curves: 5 strategies × 2 conditions × 2 scenarios × 2 neighbourhoods × 4 iterations.
     let curves = String::from_utf8(reference[1].1.clone()).unwrap();
-    assert_eq!(curves.lines().count(), 1 + 4 * 2 * 2 * 2 * 4);
+    assert_eq!(curves.lines().count(), 1 + 5 * 2 * 2 * 2 * 4);
     let md = String::from_utf8(reference[2].1.clone()).unwrap();
     let first = md.split("\n\n").nth(1).unwrap();
     assert!(
@@ -124,6 +126,7 @@ fn compare_tiny_end_to_end_threads_and_shards() {
         "## Scenario `non-static`",
         "### With a fifth of the robots lost",
         "| sweep (global frame) |",
+        "| pso_motion (global frame) |",
         "![final group fitness per strategy, static scenario",
     ] {
         assert!(md.contains(needle), "COMPARISON.md lacks {needle:?}");
@@ -189,7 +192,8 @@ fn compare_killed_and_resumed_equals_uninterrupted() {
     let resumed = ok(&compare(&killed, &longer));
     // The stored runs were kept: only the others ran.
     let pending: usize = resumed.split(' ').next().unwrap().parse().unwrap();
-    assert_eq!(pending, 2 * 4 * 2 * 2 * 2 - before, "{resumed}");
+    // 2 scenarios × 5 strategies × 2 conditions × 2 neighbourhoods × 2 runs.
+    assert_eq!(pending, 2 * 5 * 2 * 2 * 2 - before, "{resumed}");
     assert_eq!(outputs(&killed), reference, "resumed after SIGKILL");
 }
 
@@ -235,6 +239,11 @@ fn compare_bad_input_names_what_is_wrong() {
     let e = err(&compare(&out, &["--landscape-points", "8"]));
     assert!(
         e.contains("too few for strategy chemotaxis") && e.contains("at least 16"),
+        "{e}"
+    );
+    let e = err(&compare(&out, &["--landscape-points", "16"]));
+    assert!(
+        e.contains("too few for strategy pso_motion") && e.contains("at least 32"),
         "{e}"
     );
     let e = err(&compare(&out, &["--scenarios", "windy"]));
