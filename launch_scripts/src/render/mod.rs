@@ -202,6 +202,11 @@ impl Renderer {
         Ok(&self.frame)
     }
 
+    /// The frame drawn last, if any.
+    pub fn last_frame(&self) -> Option<&Frame> {
+        (self.frames > 0).then_some(&self.frame)
+    }
+
     pub fn frames(&self) -> u64 {
         self.frames
     }

@@ -7,6 +7,7 @@
 //! byte-identical however the comparison was run.
 
 pub mod figures;
+pub mod frames;
 pub mod report;
 
 use std::cmp::Ordering;
@@ -314,6 +315,9 @@ pub fn output_files(spec: &CompareSpec) -> Vec<std::path::PathBuf> {
             files.push(Path::new("figures").join(format!("{stem}.{ext}")));
         }
     }
+    for &s in &spec.strategies {
+        files.push(Path::new("figures").join(format!("{}.png", frames::frame_stem(s))));
+    }
     files
 }
 
@@ -324,5 +328,6 @@ pub fn write_comparison(out: &Path, c: &Comparison) -> Result<()> {
     let dir = out.join("figures");
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     figures::draw(&dir, c)?;
+    frames::draw_frames(&dir, &c.spec)?;
     write_atomic(&out.join(COMPARISON_MD), report::render(c).as_bytes())
 }

@@ -367,5 +367,19 @@ pub fn render(c: &Comparison) -> String {
             md.para(format!("![{caption}](figures/{stem}.png)"));
         }
     }
+    md.heading(2, "What the robots do: one frame per strategy");
+    md.para(
+        "Targets are the orange discs (their emission shaded around them), robots the small \
+         discs coloured by what they do, each with its path of the evaluation behind it; \
+         `swarm render` with the run's configuration and seed draws the whole evaluation as \
+         an animation.",
+    );
+    for &s in &c.spec.strategies {
+        md.para(format!(
+            "![{}](figures/{}.png)",
+            super::frames::frame_caption(c.spec, s),
+            super::frames::frame_stem(s)
+        ));
+    }
     md.into_string()
 }
