@@ -328,6 +328,6 @@ pub fn write_comparison(out: &Path, c: &Comparison) -> Result<()> {
     let dir = out.join("figures");
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     figures::draw(&dir, c)?;
-    frames::draw_frames(&dir, &c.spec)?;
+    frames::draw_frames(&dir, c.spec)?;
     write_atomic(&out.join(COMPARISON_MD), report::render(c).as_bytes())
 }
