@@ -164,6 +164,8 @@ impl World {
         world.place_robots()?;
         world.set_targets(targets, power)?;
         world.sense();
+        // The first evaluation begins here: every robot's best is where it stands.
+        world.reset_bests();
         Ok(world)
     }
 

@@ -42,7 +42,8 @@ pub use robots::RobotsConfig;
 pub use scenario::{BetweenEvaluations, Scenario, ScenarioPhase};
 pub use search::{PARAM_COUNT, PARAM_NAMES, ParamError, ParamRanges, SearchParams};
 pub use strategy::{
-    LevyConfig, ParamSpec, SearchSpace, StrategiesConfig, StrategyParams, SweepConfig,
+    LevyConfig, ParamSpec, PsoMotionConfig, SearchSpace, StrategiesConfig, StrategyParams,
+    SweepConfig, check_pso_motion,
 };
 pub use world::{FoundMeasuredFrom, IntensityCap, WorldConfig};
 

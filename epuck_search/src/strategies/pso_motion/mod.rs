@@ -66,22 +66,7 @@ impl PsoMotionSearch {
     }
 
     fn check(values: &[f64; PSO_MOTION_PARAMS], min_leg_m: f64) -> Result<(), ParamError> {
-        let bad = |reason: String| ParamError::Strategy {
-            strategy: Self::NAME,
-            reason,
-        };
-        if let Some(v) = values[..4].iter().find(|v| v.is_nan() || **v < 0.0) {
-            return Err(bad(format!(
-                "inertia, weights and range_m must be >= 0, got {v}"
-            )));
-        }
-        if values[4].is_nan() || values[4] <= min_leg_m {
-            return Err(bad(format!(
-                "max_leg_m must be above min_leg_m ({min_leg_m}), got {}",
-                values[4]
-            )));
-        }
-        Ok(())
+        epuck_interfaces::config::check_pso_motion(values, min_leg_m)
     }
 
     fn motion(&self) -> PsoMotion {

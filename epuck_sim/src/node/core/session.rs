@@ -30,9 +30,7 @@ impl Session {
     pub fn new(world: crate::WorldConfig, schedule: Schedule, seed: u64) -> Result<Self, SimError> {
         let phase = schedule.phase_index(0);
         let first = schedule.phase(phase);
-        let mut world = World::new(world, first.targets, first.power, seed)?;
-        // The first evaluation begins here, as every later one at its boundary.
-        world.reset_bests();
+        let world = World::new(world, first.targets, first.power, seed)?;
         Ok(Self {
             world,
             schedule,

@@ -12,7 +12,7 @@ mod params;
 mod sections;
 mod space;
 
-pub use params::StrategyParams;
+pub use params::{StrategyParams, check_pso_motion};
 pub use sections::{LevyConfig, PsoMotionConfig, StrategiesConfig, SweepConfig};
 pub use space::SearchSpace;
 

@@ -99,22 +99,7 @@ impl StrategyParams {
                 strategy: Strategy::Sweep.name(),
                 reason: format!("lane_spacing_m must be > 0, got {}", v[0]),
             }),
-            Strategy::PsoMotion => {
-                let min_leg_m = settings.pso_motion.min_leg_m;
-                match PSO_MOTION_PARAMS.iter().zip(v).find(|&(spec, &x)| {
-                    if spec.name == "max_leg_m" {
-                        x <= min_leg_m
-                    } else {
-                        x < 0.0
-                    }
-                }) {
-                    None => Ok(()),
-                    Some((spec, x)) => Err(ParamError::Strategy {
-                        strategy: Strategy::PsoMotion.name(),
-                        reason: format!("{} {}, got {x}", spec.name, spec.valid),
-                    }),
-                }
-            }
+            Strategy::PsoMotion => check_pso_motion(v, settings.pso_motion.min_leg_m),
         }
     }
 
@@ -122,6 +107,31 @@ impl StrategyParams {
     pub fn as_search_params(&self) -> Option<SearchParams> {
         (self.strategy == Strategy::Chemotaxis)
             .then(|| SearchParams::from_array([0, 1, 2, 3].map(|i| self.values[i])))
+    }
+}
+
+/// The PSO-inspired search's rule for its values (`[inertia, own_weight, neighbour_weight,
+/// range_m, max_leg_m]`): each >= 0, and `max_leg_m` above the fixed `min_leg_m`; a NaN
+/// fails. One rule for [`StrategyParams::validate`] and the strategy's own constructor.
+pub fn check_pso_motion(values: &[f64], min_leg_m: f64) -> Result<(), ParamError> {
+    let bad = PSO_MOTION_PARAMS.iter().zip(values).find(|&(spec, &x)| {
+        x.is_nan()
+            || if spec.name == "max_leg_m" {
+                x <= min_leg_m
+            } else {
+                x < 0.0
+            }
+    });
+    match bad {
+        None => Ok(()),
+        Some((spec, x)) => Err(ParamError::Strategy {
+            strategy: Strategy::PsoMotion.name(),
+            reason: if spec.name == "max_leg_m" {
+                format!("{} {} ({min_leg_m}), got {x}", spec.name, spec.valid)
+            } else {
+                format!("{} {}, got {x}", spec.name, spec.valid)
+            },
+        }),
     }
 }
 
