@@ -7,13 +7,15 @@
 //! seed. It has no I/O and knows nothing of controllers or PSO.
 //!
 //! Modules: [`world`] (the state and its step), [`evaluation`] (what happens between two
-//! evaluations), [`broad_phase`] (which pairs of robots can touch or see each other). The
+//! evaluations), [`broad_phase`] (which pairs of robots can touch or see each other),
+//! [`grid`] (which robots or targets are near a place, for large swarms). The
 //! world's settings ([`WorldConfig`], with the paper's and Webots' defaults) and the
 //! scenarios ([`Scenario`]) are part of the experiment's configuration,
 //! [`epuck_interfaces::config`].
 
 pub mod broad_phase;
 pub mod evaluation;
+pub mod grid;
 #[cfg(feature = "ros")]
 pub mod node;
 #[cfg(feature = "ros")]

@@ -26,6 +26,7 @@ use rapier2d::parry::{
 };
 use serde::{Deserialize, Serialize};
 
+use crate::grid::{CellGrid, GRID_MIN_POINTS};
 use crate::{SimError, WorldConfig, broad_phase::SweepAndPrune};
 use epuck_interfaces::config::{ConfigError, IntensityCap};
 
@@ -34,6 +35,12 @@ const PLACEMENT_ATTEMPTS: usize = 10_000;
 /// Extra reach of the broad phase, so that pairs found before contact projection still
 /// cover robots moved by it.
 const BROAD_PHASE_MARGIN_M: f64 = 0.02;
+
+thread_local! {
+    /// Scratch list of indices near a place, for the grid paths (taken and put back, so a
+    /// nested query gets a fresh one).
+    static NEAR: std::cell::Cell<Vec<u32>> = const { std::cell::Cell::new(Vec::new()) };
+}
 
 /// An emitting target.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -74,6 +81,15 @@ pub struct World {
     targets_found: u64,
     steps: u64,
     broad_phase: SweepAndPrune,
+    /// Point counts from which robots and targets are indexed in grids
+    /// ([`GRID_MIN_POINTS`]).
+    grid_min_points: usize,
+    /// Robots binned by place, rebuilt whenever they move, for neighbour queries; `None`
+    /// below [`GRID_MIN_POINTS`] robots, where a scan is faster (same answers).
+    robot_grid: Option<CellGrid>,
+    /// Targets binned by place, rebuilt whenever one moves, for finding them; `None` while
+    /// there are fewer than [`GRID_MIN_POINTS`].
+    target_grid: Option<CellGrid>,
     /// Sensor directions in the robot frame, (cos, sin).
     sensor_dirs: [(f64, f64); PROXIMITY_SENSORS],
     body: Ball,
@@ -88,6 +104,18 @@ impl World {
         targets: usize,
         power: f64,
         seed: u64,
+    ) -> Result<Self, SimError> {
+        Self::with_grid_min_points(config, targets, power, seed, GRID_MIN_POINTS)
+    }
+
+    /// [`Self::new`] indexing robots and targets in grids from `grid_min_points` on (tests
+    /// compare the grid and scan paths with it).
+    fn with_grid_min_points(
+        config: WorldConfig,
+        targets: usize,
+        power: f64,
+        seed: u64,
+        grid_min_points: usize,
     ) -> Result<Self, SimError> {
         config.validate()?;
         let max_targets = epuck_interfaces::config::limits::MAX_TARGETS;
@@ -157,6 +185,17 @@ impl World {
             targets_found: 0,
             steps: 0,
             broad_phase: SweepAndPrune::new(n),
+            // Cells a quarter of the relative-localisation range: a query at half that range
+            // covers 5 × 5 cells, not many more robots than are in range.
+            grid_min_points,
+            robot_grid: (n >= grid_min_points).then(|| {
+                CellGrid::new(
+                    config.arena.width_m,
+                    config.arena.height_m,
+                    0.25 * config.range_and_bearing.range_m,
+                )
+            }),
+            target_grid: None,
             sensor_dirs,
             walls,
             config,
@@ -181,17 +220,29 @@ impl World {
                 attempts: 0,
             });
         }
-        let min_d2 = (2.0 * r + gap).powi(2);
+        let min_d = 2.0 * r + gap;
+        let min_d2 = min_d.powi(2);
+        // Large swarms check a new place against the robots placed in nearby cells only;
+        // the answer is the same as against all of them.
+        let mut placed_grid = (self.robot_count() >= self.grid_min_points)
+            .then(|| PlacementGrid::new(w, h, min_d, self.robot_count()));
         for i in 0..self.robot_count() {
             let mut placed = false;
             for _ in 0..PLACEMENT_ATTEMPTS {
                 let x = self.rng.random_range(lo..w - lo);
                 let y = self.rng.random_range(lo..h - lo);
-                let free =
-                    (0..i).all(|j| (self.x[j] - x).powi(2) + (self.y[j] - y).powi(2) >= min_d2);
+                let clear_of =
+                    |j: usize| (self.x[j] - x).powi(2) + (self.y[j] - y).powi(2) >= min_d2;
+                let free = match &placed_grid {
+                    Some(grid) => grid.all_near(x, y, clear_of),
+                    None => (0..i).all(clear_of),
+                };
                 if free {
                     self.x[i] = x;
                     self.y[i] = y;
+                    if let Some(grid) = &mut placed_grid {
+                        grid.insert(i, x, y);
+                    }
                     self.heading[i] = self
                         .rng
                         .random_range(-std::f64::consts::PI..std::f64::consts::PI);
@@ -230,6 +281,7 @@ impl World {
             let (x_m, y_m) = self.random_target_place();
             self.targets.push(Target { x_m, y_m, power });
         }
+        self.rebuild_target_grid();
         self.sense();
         Ok(())
     }
@@ -359,27 +411,107 @@ impl World {
             .emission
             .found_distance_m(self.config.geometry.body_radius_m)
             .powi(2);
+        if self.target_grid.is_some() {
+            return self.find_targets_in_grid(found2);
+        }
         for i in 0..self.robot_count() {
             for t in 0..self.targets.len() {
-                let target = self.targets[t];
-                if (self.x[i] - target.x_m).powi(2) + (self.y[i] - target.y_m).powi(2) < found2 {
-                    self.targets_found += 1;
-                    let (x_m, y_m) = self.random_target_place();
-                    self.targets[t] = Target { x_m, y_m, ..target };
-                }
+                self.find_target(i, t, found2);
             }
         }
     }
 
+    /// Robot `i` finds target `t` if it is within the found distance (`found2`, squared):
+    /// counted, and moved at once, so the next robot sees it in its new place.
+    fn find_target(&mut self, i: usize, t: usize, found2: f64) -> bool {
+        let target = self.targets[t];
+        let found = (self.x[i] - target.x_m).powi(2) + (self.y[i] - target.y_m).powi(2) < found2;
+        if found {
+            self.targets_found += 1;
+            let (x_m, y_m) = self.random_target_place();
+            self.targets[t] = Target { x_m, y_m, ..target };
+        }
+        found
+    }
+
+    /// [`Self::find_targets`] with the targets near each robot taken from the grid, in
+    /// ascending index as the scan takes them, so the same robots find the same targets
+    /// and the random stream is drawn in the same order.
+    fn find_targets_in_grid(&mut self, found2: f64) {
+        let reach = found2.sqrt();
+        let mut near = NEAR.take();
+        for i in 0..self.robot_count() {
+            near.clear();
+            if let Some(grid) = &self.target_grid {
+                grid.for_each_near(self.x[i], self.y[i], reach, |t| near.push(t as u32));
+            }
+            near.sort_unstable();
+            for &t in &near {
+                if self.find_target(i, t as usize, found2) {
+                    self.rebuild_target_grid();
+                }
+            }
+        }
+        NEAR.set(near);
+    }
+
+    /// Index the targets in a grid when there are enough of them to pay for it, and always
+    /// with a sensing range (whose sum then runs in the grid's order, whatever the count).
+    fn rebuild_target_grid(&mut self) {
+        let range = self.config.emission.sensing_range_m;
+        if self.targets.len() < self.grid_min_points && range.is_none() {
+            self.target_grid = None;
+            return;
+        }
+        let (w, h) = (self.config.arena.width_m, self.config.arena.height_m);
+        // Cells of at least twice the found distance, at most 64 a side: finding covers 2 × 2
+        // cells, and a rebuild (after every find) clears at most 4096 cells. With a sensing
+        // range, half the range: its sum covers 5 × 5 cells.
+        let found = self
+            .config
+            .emission
+            .found_distance_m(self.config.geometry.body_radius_m);
+        let cell_m = match range {
+            Some(range) => (0.5 * range).max(2.0 * found),
+            None => (2.0 * found).max(w.max(h) / 64.0),
+        };
+        let grid = self
+            .target_grid
+            .get_or_insert_with(|| CellGrid::new(w, h, cell_m));
+        let targets = &self.targets;
+        grid.rebuild(targets.len(), |t| (targets[t].x_m, targets[t].y_m));
+    }
+
     /// Sample every robot's intensity and proximity sensors.
     fn sense(&mut self) {
+        if let Some(grid) = &mut self.robot_grid {
+            let (x, y) = (&self.x, &self.y);
+            grid.rebuild(x.len(), |i| (x[i], y[i]));
+        }
         let emission = &self.config.emission;
         for i in 0..self.x.len() {
             let noise: f64 = self.rng.sample(StandardNormal);
             let mut sum = (noise * emission.noise_sigma).abs();
-            for target in &self.targets {
-                let d2 = (self.x[i] - target.x_m).powi(2) + (self.y[i] - target.y_m).powi(2);
-                sum += target.power / d2.max(f64::MIN_POSITIVE);
+            match (emission.sensing_range_m, &self.target_grid) {
+                // Only the targets within range, from the grid's cells around the robot.
+                (Some(range), Some(grid)) => {
+                    let (x, y, targets) = (self.x[i], self.y[i], &self.targets);
+                    grid.for_each_near(x, y, range, |t| {
+                        let target = &targets[t];
+                        let d2 = (x - target.x_m).powi(2) + (y - target.y_m).powi(2);
+                        if d2 <= range * range {
+                            sum += target.power / d2.max(f64::MIN_POSITIVE);
+                        }
+                    });
+                }
+                // §4.1: every target, in index order.
+                _ => {
+                    for target in &self.targets {
+                        let d2 =
+                            (self.x[i] - target.x_m).powi(2) + (self.y[i] - target.y_m).powi(2);
+                        sum += target.power / d2.max(f64::MIN_POSITIVE);
+                    }
+                }
             }
             let sensed = match emission.cap_applies_to {
                 IntensityCap::SensingAndFitness => sum.min(emission.max_intensity),
@@ -549,6 +681,7 @@ impl World {
     /// Move a target (tests, scripted set-ups).
     pub fn set_target(&mut self, t: usize, target: Target) {
         self.targets[t] = target;
+        self.rebuild_target_grid();
         self.sense();
     }
 
@@ -574,16 +707,34 @@ impl World {
         }
         let range2 = range * range;
         let (x, y) = (self.x[i], self.y[i]);
-        for j in 0..self.x.len() {
-            if j == i {
-                continue;
-            }
+        let within = |j: usize| {
             let (dx, dy) = (self.x[j] - x, self.y[j] - y);
             let d2 = dx * dx + dy * dy;
-            if d2 <= range2 {
-                visit(self.reading(i, j, dx, dy, d2));
+            (j != i && d2 <= range2).then_some((dx, dy, d2))
+        };
+        let Some(grid) = &self.robot_grid else {
+            for j in 0..self.x.len() {
+                if let Some((dx, dy, d2)) = within(j) {
+                    visit(self.reading(i, j, dx, dy, d2));
+                }
+            }
+            return;
+        };
+        // The grid's candidates, visited in ascending index as the scan visits them.
+        let mut near = NEAR.take();
+        near.clear();
+        grid.for_each_near(x, y, range, |j| {
+            if within(j).is_some() {
+                near.push(j as u32);
+            }
+        });
+        near.sort_unstable();
+        for &j in &near {
+            if let Some((dx, dy, d2)) = within(j as usize) {
+                visit(self.reading(i, j as usize, dx, dy, d2));
             }
         }
+        NEAR.set(near);
     }
 
     /// [`NeighbourSensor::brightest_within`] for robot `i`, with the same choice as the
@@ -602,15 +753,24 @@ impl World {
         let range2 = range * range;
         let (x, y) = (self.x[i], self.y[i]);
         let mut best: Option<(usize, f64)> = None;
-        for j in 0..self.x.len() {
-            let floor = best.map_or(above_intensity, |(_, b)| b);
+        // Strictly brighter than the best so far, or as bright with a lower index: the
+        // first of the brightest in index order, whatever order the candidates come in.
+        let consider = |j: usize| {
             let shared = self.shared_intensity(j);
-            if j != i && shared > floor {
+            let better = match best {
+                None => shared > above_intensity,
+                Some((k, b)) => shared > b || (shared == b && j < k),
+            };
+            if j != i && better {
                 let (dx, dy) = (self.x[j] - x, self.y[j] - y);
                 if dx * dx + dy * dy <= range2 {
                     best = Some((j, shared));
                 }
             }
+        };
+        match &self.robot_grid {
+            Some(grid) => grid.for_each_near(x, y, range, consider),
+            None => (0..self.x.len()).for_each(consider),
         }
         best.map(|(j, _)| {
             let (dx, dy) = (self.x[j] - x, self.y[j] - y);
@@ -666,6 +826,68 @@ impl World {
         if let Some(slot) = self.shared.get_mut(i) {
             *slot = value.filter(|v| v.is_finite());
         }
+    }
+}
+
+/// Robots placed so far, binned into cells at least as wide as the distance two robots must
+/// keep at placement, so a new place is checked against the 3 × 3 cells around it.
+/// Cells are linked lists (`head` per cell, `next` per robot), filled as robots are placed.
+struct PlacementGrid {
+    inv_cell_m: f64,
+    cols: usize,
+    rows: usize,
+    head: Vec<u32>,
+    next: Vec<u32>,
+}
+
+impl PlacementGrid {
+    const EMPTY: u32 = u32::MAX;
+    /// At most this many cells along a side (a larger cell only means more candidates).
+    const MAX_CELLS_PER_SIDE: usize = 256;
+
+    fn new(width_m: f64, height_m: f64, min_distance_m: f64, robots: usize) -> Self {
+        let cell_m = min_distance_m.max(width_m.max(height_m) / Self::MAX_CELLS_PER_SIDE as f64);
+        let count = |len: f64| ((len / cell_m).ceil() as usize).clamp(1, Self::MAX_CELLS_PER_SIDE);
+        let (cols, rows) = (count(width_m), count(height_m));
+        Self {
+            inv_cell_m: 1.0 / cell_m,
+            cols,
+            rows,
+            head: vec![Self::EMPTY; cols * rows],
+            next: vec![Self::EMPTY; robots],
+        }
+    }
+
+    fn cell(&self, x: f64, y: f64) -> (usize, usize) {
+        (
+            ((x * self.inv_cell_m) as usize).min(self.cols - 1),
+            ((y * self.inv_cell_m) as usize).min(self.rows - 1),
+        )
+    }
+
+    fn insert(&mut self, i: usize, x: f64, y: f64) {
+        let (c, r) = self.cell(x, y);
+        let cell = r * self.cols + c;
+        self.next[i] = self.head[cell];
+        self.head[cell] = i as u32;
+    }
+
+    /// Whether `clear_of(j)` holds for every placed robot `j` in the 3 × 3 cells around
+    /// `(x, y)` (every robot that could be closer than a cell).
+    fn all_near(&self, x: f64, y: f64, mut clear_of: impl FnMut(usize) -> bool) -> bool {
+        let (c, r) = self.cell(x, y);
+        for row in r.saturating_sub(1)..=(r + 1).min(self.rows - 1) {
+            for col in c.saturating_sub(1)..=(c + 1).min(self.cols - 1) {
+                let mut j = self.head[row * self.cols + col];
+                while j != Self::EMPTY {
+                    if !clear_of(j as usize) {
+                        return false;
+                    }
+                    j = self.next[j as usize];
+                }
+            }
+        }
+        true
     }
 }
 
@@ -749,5 +971,101 @@ impl NeighbourSensor for RobotView<'_> {
     fn brightest_within(&self, max_range_m: f64, above_intensity: f64) -> Option<NeighbourReading> {
         self.world
             .brightest_neighbour(self.index, max_range_m, above_intensity)
+    }
+}
+
+#[cfg(test)]
+mod grid_tests {
+    //! The grid paths give the scan paths' answers, bit for bit: a crowded world stepped
+    //! with and without grids stays identical, and so do its neighbour queries.
+
+    use super::*;
+    use epuck_interfaces::robot::NeighbourSensor;
+
+    fn pair(robots: usize, targets: usize) -> (World, World) {
+        let config = WorldConfig {
+            robots,
+            ..WorldConfig::default()
+        };
+        let grid = World::with_grid_min_points(config.clone(), targets, 10.0, 7, 1).unwrap();
+        let scan = World::with_grid_min_points(config, targets, 10.0, 7, usize::MAX).unwrap();
+        assert!(grid.robot_grid.is_some() && grid.target_grid.is_some() == (targets > 0));
+        assert!(scan.robot_grid.is_none() && scan.target_grid.is_none());
+        (grid, scan)
+    }
+
+    fn neighbours(world: &World, i: usize, range_m: f64) -> Vec<(u32, u64, u64)> {
+        let mut seen = vec![];
+        world.for_each_neighbour(i, range_m, &mut |r| {
+            seen.push((r.robot_id, r.range_m.to_bits(), r.bearing_rad.to_bits()))
+        });
+        seen
+    }
+
+    #[test]
+    fn grids_change_nothing_but_speed() {
+        // 300 robots in the 4 m arena (crowded: many contacts and IR hits), 80 targets so
+        // that some are found and moved every few steps.
+        let (mut grid, mut scan) = pair(300, 80);
+        assert_eq!(grid.x, scan.x, "placement differs");
+        let mut rng = Pcg64Mcg::seed_from_u64(3);
+        let mut commands = vec![VelocityCommand::default(); 300];
+        for step in 0..400 {
+            if step % 20 == 0 {
+                for c in &mut commands {
+                    *c = VelocityCommand {
+                        linear_m_s: rng.random_range(-0.05..0.13),
+                        angular_rad_s: rng.random_range(-2.0..2.0),
+                    };
+                }
+            }
+            grid.step(&commands).unwrap();
+            scan.step(&commands).unwrap();
+            assert_eq!(grid.x, scan.x, "step {step}");
+            assert_eq!(grid.y, scan.y, "step {step}");
+            assert_eq!(grid.intensity, scan.intensity, "step {step}");
+            assert_eq!(grid.targets, scan.targets, "step {step}");
+            if step % 50 == 0 {
+                for i in (0..300).step_by(7) {
+                    for range in [0.0, 0.1, 0.35, 0.8, 5.0] {
+                        assert_eq!(neighbours(&grid, i, range), neighbours(&scan, i, range));
+                        let (g, s) = (grid.robot(i), scan.robot(i));
+                        for above in [0.0, 8.0, 20.0] {
+                            let key = |r: Option<NeighbourReading>| r.map(|r| r.robot_id);
+                            assert_eq!(
+                                key(g.brightest_within(range, above)),
+                                key(s.brightest_within(range, above))
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        assert!(grid.targets_found() > 10, "found {}", grid.targets_found());
+        assert_eq!(grid.targets_found(), scan.targets_found());
+        // Placement again (between evaluations), in the crowded arena.
+        grid.place_robots().unwrap();
+        scan.place_robots().unwrap();
+        assert_eq!((grid.x, grid.y), (scan.x, scan.y));
+    }
+
+    #[test]
+    fn brightest_neighbour_ties_go_to_the_lowest_index() {
+        let (mut grid, mut scan) = pair(100, 0);
+        for world in [&mut grid, &mut scan] {
+            for (j, x_m) in [(0, 2.0), (40, 2.1), (12, 2.2), (77, 2.3)] {
+                let pose = Pose2 {
+                    x_m,
+                    y_m: 2.0,
+                    heading_rad: 0.0,
+                };
+                world.set_pose(j, pose);
+                if j != 0 {
+                    world.set_shared_intensity(j, Some(500.0));
+                }
+            }
+            let brightest = world.robot(0).brightest_within(0.5, 0.0).unwrap();
+            assert_eq!(brightest.robot_id, 12);
+        }
     }
 }

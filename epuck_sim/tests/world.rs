@@ -292,6 +292,59 @@ fn intensity_follows_inverse_square_and_is_capped() {
 }
 
 #[test]
+fn a_sensing_range_drops_the_targets_beyond_it_and_only_those() {
+    let pose = |x_m, y_m| Pose2 {
+        x_m,
+        y_m,
+        heading_rad: 0.0,
+    };
+    let target = |x_m, y_m| Target {
+        x_m,
+        y_m,
+        power: 10.0,
+    };
+    for (range, expect) in [
+        (None, 10.0 + 10.0 / 4.0),
+        (Some(1.5), 10.0),
+        (Some(0.5), 0.0),
+    ] {
+        let mut c = config(1);
+        c.emission.noise_sigma = 0.0;
+        c.emission.sensing_range_m = range;
+        let mut world = World::new(c, 2, 10.0, 12).unwrap();
+        world.set_pose(0, pose(1.0, 1.0));
+        // One target 1 m away, one 2 m away.
+        world.set_target(0, target(2.0, 1.0));
+        world.set_target(1, target(1.0, 3.0));
+        let got = world.intensity(0);
+        assert!((got - expect).abs() < 1e-12, "range {range:?}: {got}");
+    }
+    // A range that covers the arena gives the paper's sum, up to the order of addition.
+    let (mut all, mut ranged) = (config(30), config(30));
+    ranged.emission.sensing_range_m = Some(5.66);
+    all.emission.noise_sigma = 0.0;
+    ranged.emission.noise_sigma = 0.0;
+    let (all, ranged) = (
+        World::new(all, 80, 10.0, 4).unwrap(),
+        World::new(ranged, 80, 10.0, 4).unwrap(),
+    );
+    for i in 0..30 {
+        let (a, b) = (all.intensity(i), ranged.intensity(i));
+        assert!((a - b).abs() <= 1e-12 * a, "robot {i}: {a} vs {b}");
+    }
+    // Refused: not positive, not finite.
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let mut c = config(1);
+        c.emission.sensing_range_m = Some(bad);
+        let err = World::new(c, 1, 10.0, 1).unwrap_err().to_string();
+        assert!(
+            err.contains("world.emission.sensing_range_m"),
+            "{bad}: {err}"
+        );
+    }
+}
+
+#[test]
 fn intensity_cap_on_fitness_only_leaves_the_sensor_uncapped() {
     let mut c = config(1);
     c.emission.noise_sigma = 0.0;

@@ -77,6 +77,16 @@ pub struct EmissionConfig {
     /// What the upper limit [`Self::max_intensity`] caps (§4.1 gives the limit, not where
     /// it applies).
     pub cap_applies_to: IntensityCap,
+    /// Targets farther than this from a robot add nothing to its intensity. Not the paper's
+    /// model (§4.1 sums every target, and so does the default, `None`); an option for
+    /// arenas much larger than the paper's, where the sum over every target costs each
+    /// robot time in proportion to the number of targets and adds a background that grows
+    /// with the arena's size. With the paper arena's diagonal (5.66 m) no robot in a 4 m
+    /// arena misses a target. Targets in range are summed in the order of the world's
+    /// target grid, so results differ in the last bits from `None` even when every target
+    /// is in range.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensing_range_m: Option<f64>,
 }
 
 impl Default for EmissionConfig {
@@ -87,6 +97,7 @@ impl Default for EmissionConfig {
             found_radius_m: paper::FOUND_RADIUS_M,
             found_measured_from: FoundMeasuredFrom::default(),
             cap_applies_to: IntensityCap::default(),
+            sensing_range_m: None,
         }
     }
 }
@@ -243,6 +254,9 @@ impl WorldConfig {
             "world.emission.found_radius_m",
             self.emission.found_radius_m,
         )?;
+        if let Some(range) = self.emission.sensing_range_m {
+            positive("world.emission.sensing_range_m", range)?;
+        }
         non_negative(
             "world.range_and_bearing.range_m",
             self.range_and_bearing.range_m,
