@@ -5,23 +5,41 @@
 
 use std::time::{Duration, Instant};
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Args;
+use epuck_interfaces::config::args::FixedExperimentArgs;
 use rapier2d::prelude::*;
 
 use crate::experiment::{Adaptation, EvaluationProfile, ExperimentConfig};
 
+/// Measured evaluations of a 50-robot swarm; larger swarms run fewer (about the same
+/// number of robot-steps), at least [`MIN_SCALED_EVALUATIONS`].
+const DEFAULT_EVALUATIONS: usize = 21;
+const MIN_SCALED_EVALUATIONS: usize = 3;
+/// The most swarm sizes one `--scale` takes.
+const MAX_SIZES: usize = 16;
+
 #[derive(Debug, Args)]
 pub struct BenchArgs {
-    /// Measured evaluations (after one warm-up evaluation).
-    #[arg(long, default_value_t = 21)]
-    evaluations: usize,
-    /// Robots in the arena.
-    #[arg(long, default_value_t = 50)]
-    robots: usize,
-    /// Master seed of the benchmark world and particles.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
+    /// The world evaluated (the configuration's swarm, arena and scenario; seed and
+    /// particles as an adaptation's first evaluation).
+    #[command(flatten)]
+    experiment: FixedExperimentArgs,
+    /// Measured evaluations, after one warm-up evaluation [default: 21 for 50 robots; for
+    /// N robots about 21 × 50 / N, at least 3].
+    #[arg(long, allow_negative_numbers = true)]
+    evaluations: Option<usize>,
+    /// Swarm sizes to run at the configuration's density, smallest first (e.g.
+    /// 50,500,5000): arena sides scaled by √(N / robots) and every scenario phase's
+    /// targets by N / robots. Prints one row per size: time per robot-step, real-time
+    /// factor, peak memory.
+    #[arg(
+        long,
+        value_name = "N,N,...",
+        value_delimiter = ',',
+        conflicts_with = "no_baseline"
+    )]
+    scale: Vec<usize>,
     /// Skip the rapier2d full-pipeline baseline.
     #[arg(long)]
     no_baseline: bool,
@@ -41,21 +59,24 @@ fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
 }
 
-pub fn run(args: &BenchArgs) -> Result<()> {
-    anyhow::ensure!(args.evaluations >= 1, "--evaluations must be at least 1");
-    let mut config = ExperimentConfig {
-        seed: args.seed,
-        ..ExperimentConfig::default()
-    };
-    config.world.robots = args.robots;
-    let steps = config.steps_per_evaluation();
+/// Medians of the measured evaluations of one swarm.
+struct Measured {
+    evaluations: usize,
+    total_ms: f64,
+    controllers_ms: f64,
+    world_ms: f64,
+    targets_found: f64,
+}
+
+/// One warm-up evaluation, then `evaluations` measured ones of the swarm's initial
+/// particles (a spread of every parameter over its range).
+fn measure(config: &ExperimentConfig, evaluations: usize) -> Result<Measured> {
     let mut adaptation = Adaptation::new(config.clone())?;
-    // The swarm's initial particles: a spread of step sizes, ranges and arcs.
     let params = adaptation.scale(&adaptation.evaluation_positions())?;
     adaptation.evaluate(&params)?;
     let (mut total, mut ctrl, mut world) = (vec![], vec![], vec![]);
     let mut found = 0;
-    for _ in 0..args.evaluations {
+    for _ in 0..evaluations {
         let mut profile = EvaluationProfile::default();
         let t = Instant::now();
         let e = adaptation.evaluate_profiled(&params, &mut profile)?;
@@ -64,25 +85,45 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         world.push(ms(profile.world));
         found += e.targets_found;
     }
-    let eval_ms = median(total);
+    Ok(Measured {
+        evaluations,
+        total_ms: median(total),
+        controllers_ms: median(ctrl),
+        world_ms: median(world),
+        targets_found: found as f64 / evaluations as f64,
+    })
+}
+
+pub fn run(args: &BenchArgs) -> Result<()> {
+    let config = args.experiment.load()?;
+    if let Some(n) = args.evaluations {
+        anyhow::ensure!(n >= 1, "--evaluations must be at least 1, got {n}");
+    }
+    if !args.scale.is_empty() {
+        return run_scaled(args, &config);
+    }
+    let evaluations = args.evaluations.unwrap_or(DEFAULT_EVALUATIONS);
+    let steps = config.steps_per_evaluation();
+    let robots = config.world.robots;
+    let m = measure(&config, evaluations)?;
     let sim_s = steps as f64 * config.world.control_step_s;
     println!(
         "evaluation ({} robots, {} s = {} control steps, median of {}): {:.2} ms wall, \
          {:.0}x real time ({:.0} robot-steps/ms); controllers {:.2} ms, world step {:.2} ms; \
          {:.1} targets found per evaluation",
-        args.robots,
+        robots,
         sim_s,
         steps,
-        args.evaluations,
-        eval_ms,
-        sim_s * 1e3 / eval_ms,
-        (steps as f64 * args.robots as f64) / eval_ms,
-        median(ctrl),
-        median(world),
-        found as f64 / args.evaluations as f64,
+        m.evaluations,
+        m.total_ms,
+        sim_s * 1e3 / m.total_ms,
+        (steps as f64 * robots as f64) / m.total_ms,
+        m.controllers_ms,
+        m.world_ms,
+        m.targets_found,
     );
     if !args.no_baseline {
-        let runs = args.evaluations.clamp(1, 7);
+        let runs = evaluations.clamp(1, 7);
         let base: Vec<f64> = (0..runs)
             .map(|k| full_pipeline_baseline_ms(&config, steps, k as u64))
             .collect();
@@ -90,11 +131,116 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         println!(
             "baseline: rapier2d PhysicsPipeline::step alone, {} balls + 4 walls, {} steps of \
              {} s (median of {runs}): {:.2} ms; evaluation / baseline = {:.2}",
-            args.robots,
+            robots,
             steps,
             config.world.control_step_s,
             base_ms,
-            eval_ms / base_ms
+            m.total_ms / base_ms
+        );
+    }
+    Ok(())
+}
+
+/// `config` grown or shrunk to `robots` at the same density of robots and targets.
+pub fn at_density(config: &ExperimentConfig, robots: usize) -> Result<ExperimentConfig> {
+    let base = config.world.robots;
+    anyhow::ensure!(base >= 1, "the configuration has no robots to scale from");
+    let factor = robots as f64 / base as f64;
+    let mut scaled = config.clone();
+    scaled.world.robots = robots;
+    scaled.world.arena.width_m *= factor.sqrt();
+    scaled.world.arena.height_m *= factor.sqrt();
+    for phase in &mut scaled.scenario.phases {
+        phase.targets = (phase.targets as f64 * factor).round() as usize;
+    }
+    scaled
+        .validate()
+        .with_context(|| format!("the configuration scaled to {robots} robots"))?;
+    Ok(scaled)
+}
+
+/// Peak and current resident memory of this process (`VmHWM`, `VmRSS`), in bytes, where
+/// the system says (Linux).
+fn memory_bytes() -> Option<(u64, u64)> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let field = |name: &str| {
+        status
+            .lines()
+            .find_map(|l| l.strip_prefix(name))
+            .and_then(|v| v.trim().strip_suffix("kB"))
+            .and_then(|v| v.trim().parse::<u64>().ok())
+            .map(|kb| kb * 1024)
+    };
+    Some((field("VmHWM:")?, field("VmRSS:")?))
+}
+
+fn run_scaled(args: &BenchArgs, config: &ExperimentConfig) -> Result<()> {
+    let mut sizes = args.scale.clone();
+    anyhow::ensure!(
+        sizes.len() <= MAX_SIZES,
+        "--scale takes at most {MAX_SIZES} sizes, got {}",
+        sizes.len()
+    );
+    anyhow::ensure!(
+        !sizes.contains(&0),
+        "--scale: a swarm needs at least 1 robot"
+    );
+    sizes.sort_unstable();
+    sizes.dedup();
+    let configs = sizes
+        .iter()
+        .map(|&n| at_density(config, n))
+        .collect::<Result<Vec<_>>>()?;
+    let start_rss = memory_bytes().map(|(_, rss)| rss);
+    println!(
+        "constant density: {} robots and {} targets on {} m x {} m, scaled (one core; \
+         medians; peak memory of this process so far, sizes run smallest first)",
+        config.world.robots,
+        config.scenario.phases[0].targets,
+        config.world.arena.width_m,
+        config.world.arena.height_m,
+    );
+    println!(
+        "| robots | arena m | targets | evaluations | ms per evaluation | ns per robot-step \
+         | of which controllers | real-time factor | peak memory MiB | KiB per robot | \
+         per robot-step vs {} robots |",
+        sizes[0]
+    );
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let mut first_ns = None;
+    for (n, c) in sizes.iter().zip(&configs) {
+        let evaluations = args.evaluations.unwrap_or(
+            (DEFAULT_EVALUATIONS * 50)
+                .div_ceil(*n)
+                .max(MIN_SCALED_EVALUATIONS),
+        );
+        let m = measure(c, evaluations)?;
+        let steps = c.steps_per_evaluation() as f64;
+        let ns = m.total_ms * 1e6 / (steps * *n as f64);
+        let ctrl_ns = m.controllers_ms * 1e6 / (steps * *n as f64);
+        let first = *first_ns.get_or_insert(ns);
+        let rtf = steps * c.world.control_step_s * 1e3 / m.total_ms;
+        let (peak, per_robot) = match (memory_bytes(), start_rss) {
+            (Some((peak, _)), Some(start)) => (
+                format!("{:.1}", peak as f64 / (1 << 20) as f64),
+                format!(
+                    "{:.1}",
+                    peak.saturating_sub(start) as f64 / 1024.0 / *n as f64
+                ),
+            ),
+            _ => ("n/a".into(), "n/a".into()),
+        };
+        println!(
+            "| {n} | {:.1} | {} | {} | {:.1} | {:.0} | {:.0} | {:.0}x | {peak} | {per_robot} | \
+             {:.2} |",
+            c.world.arena.width_m,
+            c.scenario.phases[0].targets,
+            m.evaluations,
+            m.total_ms,
+            ns,
+            ctrl_ns,
+            rtf,
+            ns / first,
         );
     }
     Ok(())
