@@ -102,8 +102,9 @@ def main():
     k = 0
     next_at = time.monotonic()
     while time.monotonic() - start < args.timeout:
+        # /tf_static is latched: it may arrive after the first observations.
         if (len(observations) >= args.observations and len(commands) >= args.observations
-                and k > args.nan_odom_at):
+                and k > args.nan_odom_at and tf_static):
             break
         now = time.monotonic()
         if now >= next_at:
@@ -137,7 +138,7 @@ def main():
             k += 1
         rclpy.spin_once(node, timeout_sec=0.005)
     done = (len(observations) >= args.observations and len(commands) >= args.observations
-            and k > args.nan_odom_at)
+            and k > args.nan_odom_at and bool(tf_static))
     print(json.dumps({
         "done": done, "odometry_sent": k, "sent": sent,
         "observations": observations, "commands": commands, "tf": tf, "tf_static": tf_static,
