@@ -20,7 +20,9 @@
 //! through a generated `colcon.meta` (read by colcon-metadata); a single `--cargo-args
 //! --features ros` for all packages would fail on the packages without that feature.
 //!
-//! Build time: the Rust packages' intermediate artifacts (compiled dependencies) go to one
+//! Build time: the dependencies are built without optimisation (`--config
+//! profile.dev.package."*".opt-level=0`; the programs are only asked for `--help`), and the
+//! Rust packages' intermediate artifacts (compiled dependencies) go to one
 //! persistent cargo build directory shared by all of them, `CARGO_TARGET_TMPDIR/colcon-cargo-build`
 //! (under this workspace's target directory; `CARGO_BUILD_BUILD_DIR`, cargo >= 1.91), while
 //! colcon's per-package `--target-dir` stays in the temporary build base, where cargo puts the
@@ -357,7 +359,16 @@ fn colcon_builds_every_ros_package() {
             "-DPython3_EXECUTABLE={}",
             venv.join("bin/python").display()
         ))
-        .args(["--cargo-args", "--locked", "--offline"]);
+        // The installed programs only answer `--help` here: build the dependencies
+        // without optimisation, which compiles faster (the workspace's dev profile
+        // optimises them for the simulations the tests run; BENCHMARKS.md has the times).
+        .args([
+            "--cargo-args",
+            "--locked",
+            "--offline",
+            "--config",
+            "profile.dev.package.\"*\".opt-level=0",
+        ]);
     let start = Instant::now();
     let out = output_within(&mut colcon, Duration::from_secs(3600), "colcon build");
     eprintln!(
