@@ -1,0 +1,95 @@
+//! The grid paths give the scan paths' answers, bit for bit: a crowded world stepped
+//! with and without grids stays identical, and so do its neighbour queries.
+
+use rand::{RngExt, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+
+use super::*;
+use epuck_interfaces::robot::{NeighbourReading, NeighbourSensor, Pose2, VelocityCommand};
+
+fn pair(robots: usize, targets: usize) -> (World, World) {
+    let config = WorldConfig {
+        robots,
+        ..WorldConfig::default()
+    };
+    let grid = World::with_grid_min_points(config.clone(), targets, 10.0, 7, 1).unwrap();
+    let scan = World::with_grid_min_points(config, targets, 10.0, 7, usize::MAX).unwrap();
+    assert!(grid.robot_grid.is_some() && grid.target_grid.is_some() == (targets > 0));
+    assert!(scan.robot_grid.is_none() && scan.target_grid.is_none());
+    (grid, scan)
+}
+
+fn neighbours(world: &World, i: usize, range_m: f64) -> Vec<(u32, u64, u64)> {
+    let mut seen = vec![];
+    world.for_each_neighbour(i, range_m, &mut |r| {
+        seen.push((r.robot_id, r.range_m.to_bits(), r.bearing_rad.to_bits()))
+    });
+    seen
+}
+
+#[test]
+fn grids_change_nothing_but_speed() {
+    // 300 robots in the 4 m arena (crowded: many contacts and IR hits), 80 targets so
+    // that some are found and moved every few steps.
+    let (mut grid, mut scan) = pair(300, 80);
+    assert_eq!(grid.x, scan.x, "placement differs");
+    let mut rng = Pcg64Mcg::seed_from_u64(3);
+    let mut commands = vec![VelocityCommand::default(); 300];
+    for step in 0..400 {
+        if step % 20 == 0 {
+            for c in &mut commands {
+                *c = VelocityCommand {
+                    linear_m_s: rng.random_range(-0.05..0.13),
+                    angular_rad_s: rng.random_range(-2.0..2.0),
+                };
+            }
+        }
+        grid.step(&commands).unwrap();
+        scan.step(&commands).unwrap();
+        assert_eq!(grid.x, scan.x, "step {step}");
+        assert_eq!(grid.y, scan.y, "step {step}");
+        assert_eq!(grid.intensity, scan.intensity, "step {step}");
+        assert_eq!(grid.targets, scan.targets, "step {step}");
+        if step % 50 == 0 {
+            for i in (0..300).step_by(7) {
+                for range in [0.0, 0.1, 0.35, 0.8, 5.0] {
+                    assert_eq!(neighbours(&grid, i, range), neighbours(&scan, i, range));
+                    let (g, s) = (grid.robot(i), scan.robot(i));
+                    for above in [0.0, 8.0, 20.0] {
+                        let key = |r: Option<NeighbourReading>| r.map(|r| r.robot_id);
+                        assert_eq!(
+                            key(g.brightest_within(range, above)),
+                            key(s.brightest_within(range, above))
+                        );
+                    }
+                }
+            }
+        }
+    }
+    assert!(grid.targets_found() > 10, "found {}", grid.targets_found());
+    assert_eq!(grid.targets_found(), scan.targets_found());
+    // Placement again (between evaluations), in the crowded arena.
+    grid.place_robots().unwrap();
+    scan.place_robots().unwrap();
+    assert_eq!((grid.x, grid.y), (scan.x, scan.y));
+}
+
+#[test]
+fn brightest_neighbour_ties_go_to_the_lowest_index() {
+    let (mut grid, mut scan) = pair(100, 0);
+    for world in [&mut grid, &mut scan] {
+        for (j, x_m) in [(0, 2.0), (40, 2.1), (12, 2.2), (77, 2.3)] {
+            let pose = Pose2 {
+                x_m,
+                y_m: 2.0,
+                heading_rad: 0.0,
+            };
+            world.set_pose(j, pose);
+            if j != 0 {
+                world.set_shared_intensity(j, Some(500.0));
+            }
+        }
+        let brightest = world.robot(0).brightest_within(0.5, 0.0).unwrap();
+        assert_eq!(brightest.robot_id, 12);
+    }
+}
