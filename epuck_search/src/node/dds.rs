@@ -136,6 +136,25 @@ fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsErr
     })
 }
 
+/// The robot's controller and strategy, from the settings, with the robot's own controller
+/// stream of the seed.
+fn new_core(settings: &Settings) -> Result<SearchCore<Pcg64Mcg>, DdsError> {
+    let rng = Pcg64Mcg::seed_from_u64(derive(
+        settings.seed,
+        Stream::Controller,
+        settings.robot_id as u64,
+    ));
+    SearchCore::new(
+        settings.controller.clone(),
+        settings.strategies,
+        settings.robot,
+        settings.initial.clone(),
+        settings.options.source,
+        rng,
+    )
+    .map_err(|err| DdsError::Node(format!("controller: {err}")))
+}
+
 /// What the node writes: each command, and what the controller is doing, stamped with
 /// the observation answered, published (and handed to a recorder in this process) and
 /// counted.
@@ -148,6 +167,28 @@ struct Outlet<'a> {
     frame: String,
     activity_readers: ActivityReaders,
     write: WarnCounter,
+}
+
+impl<'a> Outlet<'a> {
+    fn new(context: &'a Context, e: &'a Endpoints, settings: &'a Settings) -> Self {
+        let tap = settings.tap.as_ref();
+        let qos = shared::reliable(10);
+        let ns = &settings.namespace;
+        Self {
+            context,
+            e,
+            tap,
+            tapped_cmd: tap.and_then(|t| t.topic::<Twist>(ns, "cmd_vel", &qos)),
+            tapped_activity: tap.and_then(|t| t.topic::<SearchActivity>(ns, ACTIVITY_TOPIC, &qos)),
+            frame: format!("{}/base_link", ns.trim_start_matches('/')),
+            activity_readers: ActivityReaders {
+                dds_topic: format!("rt{ns}/{ACTIVITY_TOPIC}"),
+                checked: None,
+                wanted: false,
+            },
+            write: WarnCounter::default(),
+        }
+    }
 }
 
 impl Outlet<'_> {
@@ -228,20 +269,7 @@ pub async fn run(
 ) -> Result<Summary, DdsError> {
     let e = endpoints(&context, &settings)?;
     let log = &*e.base.log;
-    let rng = Pcg64Mcg::seed_from_u64(derive(
-        settings.seed,
-        Stream::Controller,
-        settings.robot_id as u64,
-    ));
-    let mut core = SearchCore::new(
-        settings.controller.clone(),
-        settings.strategies,
-        settings.robot,
-        settings.initial.clone(),
-        settings.options.source,
-        rng,
-    )
-    .map_err(|err| DdsError::Node(format!("controller: {err}")))?;
+    let mut core = new_core(&settings)?;
     let mut summary = Summary {
         robot_id: settings.robot_id,
         ..Summary::default()
@@ -252,23 +280,7 @@ pub async fn run(
     let mut held_since: Option<tokio::time::Instant> = None;
     let mut observations = Box::pin(e.observation.async_stream());
     let mut assignments = e.assignments.as_ref().map(|s| Box::pin(s.async_stream()));
-    let tap = settings.tap.as_ref();
-    let qos = shared::reliable(10);
-    let ns = &settings.namespace;
-    let mut out = Outlet {
-        context: &context,
-        e: &e,
-        tap,
-        tapped_cmd: tap.and_then(|t| t.topic::<Twist>(ns, "cmd_vel", &qos)),
-        tapped_activity: tap.and_then(|t| t.topic::<SearchActivity>(ns, ACTIVITY_TOPIC, &qos)),
-        frame: format!("{}/base_link", ns.trim_start_matches('/')),
-        activity_readers: ActivityReaders {
-            dds_topic: format!("rt{ns}/{ACTIVITY_TOPIC}"),
-            checked: None,
-            wanted: false,
-        },
-        write: WarnCounter::default(),
-    };
+    let mut out = Outlet::new(&context, &e, &settings);
     while !*stop.borrow() {
         let hold_deadline = held_since.map(|t| t + settings.options.parameter_wait);
         tokio::select! {

@@ -23,9 +23,9 @@
 
 use std::collections::BTreeMap;
 
+use ros2_client::ParameterValue;
 use ros2_client::parameters::raw;
 use ros2_client::rcl_interfaces as rcl;
-use ros2_client::ParameterValue;
 use serde::Serialize;
 
 mod services;

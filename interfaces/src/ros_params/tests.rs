@@ -5,13 +5,11 @@ fn table() -> ParameterTable {
         Declared::writable("step_size_m", ParameterValue::Double(0.5), "step")
             .with_range(Range::double(0.0, f64::INFINITY))
             .with_constraints("> 0"),
-        Declared::writable("count", ParameterValue::Integer(4), "n").with_range(
-            Range::Integer {
-                from: 0,
-                to: 10,
-                step: 2,
-            },
-        ),
+        Declared::writable("count", ParameterValue::Integer(4), "n").with_range(Range::Integer {
+            from: 0,
+            to: 10,
+            step: 2,
+        }),
         Declared::read_only("world.robots", ParameterValue::Integer(50), "robots"),
         Declared::read_only("world.arena.width_m", ParameterValue::Double(4.0), "w"),
     ])

@@ -48,19 +48,7 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
     let one_process = options.processes == Processes::One;
     let mut sim_settings = plan::sim_settings(config, domain_id, options.stepping, one_process)?;
     recording::refuse_existing(options)?;
-    let mut fault_plan = options
-        .fail_robots
-        .map(|spec| {
-            FaultPlan::new(
-                spec,
-                config.world.robots,
-                config.iterations as u64,
-                config.steps_per_iteration() as f64 * config.world.control_step_s,
-                config.seed,
-            )
-            .map_err(anyhow::Error::msg)
-        })
-        .transpose()?;
+    let mut fault_plan = fault_plan(config, options)?;
     sim_settings.options.parameter_services = options.robot.parameter_services;
     sim_settings.options.ros.log = options.robot.log.clone();
     let context = epuck_interfaces::dds::new_context(domain_id)?;
@@ -69,11 +57,7 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
     let bag = recording::start(options, config)?;
     sim_settings.tap = bag.as_ref().map(|b| b.tap());
 
-    let interrupted = Arc::new(AtomicBool::new(false));
-    {
-        let flag = Arc::clone(&interrupted);
-        shared::on_interrupt("swarm launch", move || flag.store(true, Ordering::Relaxed));
-    }
+    let interrupted = interrupt_flag();
     // One stop for every node.
     let (stop_tx, stop_rx) = stop_channel::channel(false);
     let sim = simulator::start(&context, sim_settings, stop_rx.clone())?;
@@ -130,16 +114,12 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
     let _ = stop_tx.send(true);
     let (totals, mut node_errors) = local.block_on(&runtime, robots.finish());
     let sim_summary = simulator::join(sim).map_err(|e| node_errors.push(e)).ok();
-    let recording = match bag {
-        None => None,
-        Some(bag) => {
-            let readers = match bag_readers {
-                Some(task) => local.block_on(&runtime, task).ok(),
-                None => None,
-            };
-            Some(recording::finish(bag, readers, options.quiet)?)
-        }
-    };
+    let recording = bag
+        .map(|bag| {
+            let readers = bag_readers.and_then(|task| local.block_on(&runtime, task).ok());
+            recording::finish(bag, readers, options.quiet)
+        })
+        .transpose()?;
     let watched = watched?;
     let report = LaunchReport::new(
         options.processes,
@@ -162,4 +142,29 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
         bail!("{}", node_errors.join("; "));
     }
     Ok(report)
+}
+
+/// The robots `--fail-robots` kills (and restarts), and when, for this run's seed.
+fn fault_plan(config: &ExperimentConfig, options: &LaunchOptions) -> Result<Option<FaultPlan>> {
+    options
+        .fail_robots
+        .map(|spec| {
+            FaultPlan::new(
+                spec,
+                config.world.robots,
+                config.iterations as u64,
+                config.steps_per_iteration() as f64 * config.world.control_step_s,
+                config.seed,
+            )
+            .map_err(anyhow::Error::msg)
+        })
+        .transpose()
+}
+
+/// A flag Ctrl-C or SIGTERM sets (the run then stops cleanly).
+fn interrupt_flag() -> Arc<AtomicBool> {
+    let interrupted = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&interrupted);
+    shared::on_interrupt("swarm launch", move || flag.store(true, Ordering::Relaxed));
+    interrupted
 }

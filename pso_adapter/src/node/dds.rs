@@ -75,6 +75,17 @@ fn endpoints(context: &Context, settings: &Settings) -> Result<Endpoints, DdsErr
     })
 }
 
+/// The robot's particle, from the settings, with the robot's own particle stream of the
+/// seed.
+fn new_core(settings: &Settings) -> Result<AdapterCore<Pcg64Mcg>, DdsError> {
+    let rng = Pcg64Mcg::seed_from_u64(derive(
+        settings.seed,
+        Stream::Particle,
+        settings.setup.robot_id as u64,
+    ));
+    AdapterCore::new(settings.setup.clone(), rng).map_err(DdsError::Node)
+}
+
 /// What the node writes: the core's outputs published (and handed to a recorder in this
 /// process, at the sim time of the sample they were decided on) and counted.
 struct Outlet<'a> {
@@ -86,6 +97,28 @@ struct Outlet<'a> {
     tapped_assign: Option<epuck_interfaces::dds::TapTopic>,
     tapped_state: Option<epuck_interfaces::dds::TapTopic>,
     write: WarnCounter,
+}
+
+impl<'a> Outlet<'a> {
+    fn new(settings: &'a Settings, e: &'a Endpoints) -> Self {
+        let tap = settings.tap.as_ref();
+        let ns = settings.namespace.as_str();
+        let (topic_ns, topic_base) = NEIGHBOURHOOD_TOPIC;
+        Self {
+            setup: &settings.setup,
+            assign: &e.assign,
+            states_out: &e.states_out,
+            log: &e.base.log,
+            tap,
+            tapped_assign: tap.and_then(|t| {
+                t.topic::<SearchParameters>(ns, "search_parameters", &shared::latched())
+            }),
+            tapped_state: tap.and_then(|t| {
+                t.topic::<ParticleState>(topic_ns, topic_base, &shared::reliable(10))
+            }),
+            write: WarnCounter::default(),
+        }
+    }
 }
 
 impl Outlet<'_> {
@@ -181,14 +214,7 @@ pub async fn run(
 ) -> Result<Summary, DdsError> {
     let mut e = endpoints(&context, &settings)?;
     let log = &*e.base.log;
-    let ns = settings.namespace.as_str();
-    let (topic_ns, topic_base) = NEIGHBOURHOOD_TOPIC;
-    let rng = Pcg64Mcg::seed_from_u64(derive(
-        settings.seed,
-        Stream::Particle,
-        settings.setup.robot_id as u64,
-    ));
-    let mut core = AdapterCore::new(settings.setup.clone(), rng).map_err(DdsError::Node)?;
+    let mut core = new_core(&settings)?;
     let mut summary = Summary {
         robot_id: settings.setup.robot_id,
         ..Summary::default()
@@ -198,19 +224,7 @@ pub async fn run(
     let (mut states, forward) = forward_states(e.states_in.take());
     let mut unresponsive_stream = Box::pin(e.unresponsive.async_stream());
     let mut samples = samples(&e);
-    let tap = settings.tap.as_ref();
-    let mut out = Outlet {
-        setup: &settings.setup,
-        assign: &e.assign,
-        states_out: &e.states_out,
-        log,
-        tap,
-        tapped_assign: tap
-            .and_then(|t| t.topic::<SearchParameters>(ns, "search_parameters", &shared::latched())),
-        tapped_state: tap
-            .and_then(|t| t.topic::<ParticleState>(topic_ns, topic_base, &shared::reliable(10))),
-        write: WarnCounter::default(),
-    };
+    let mut out = Outlet::new(&settings, &e);
     let mut now_ns = 0u64;
     let mut failure = None;
     while !*stop.borrow() {

@@ -113,7 +113,6 @@ pub struct DdsReaders {
     depth: i32,
 }
 
-
 /// `rt/epuck_0/odom` → `/epuck_0/odom`; other DDS topics (services, ROS's own
 /// `ros_discovery_info`) are not topics a bag holds.
 fn ros_topic_name(dds_name: &str) -> Option<String> {
