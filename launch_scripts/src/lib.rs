@@ -16,6 +16,7 @@
 //! - [`provenance`]: the record of the code (version, git commit) in every output.
 
 pub mod analysis;
+pub mod atomic;
 pub mod bench;
 pub mod cli;
 pub mod experiment;

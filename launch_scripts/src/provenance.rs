@@ -124,7 +124,7 @@ pub fn store_or_check_spec<T: Serialize + DeserializeOwned + PartialEq>(
     }
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     // With the record of the code that started the study, beside (not in) the spec.
-    crate::experiment::record::write_atomic(&path, &json_with_tool(spec)?)
+    crate::atomic::write_atomic(&path, &json_with_tool(spec)?)
 }
 
 #[cfg(test)]

@@ -197,6 +197,24 @@ pub fn adapt(command: &AdaptCommand) -> Result<()> {
     bar.finish_and_clear();
     finish_recording(&mut adaptation)?;
     crate::analysis::run_plot::write_fitness_plot(recorder.dir(), &config)?;
+    print_result(
+        &config,
+        &adaptation,
+        last_row.as_ref(),
+        started,
+        recorder.dir(),
+    );
+    Ok(())
+}
+
+/// The run's last line (and, on own clocks, what the robots missed).
+fn print_result(
+    config: &ExperimentConfig,
+    adaptation: &Adaptation,
+    last_row: Option<&IterationRow>,
+    started: Instant,
+    dir: &Path,
+) {
     let sim_s = adaptation.world().time_s();
     let wall_s = started.elapsed().as_secs_f64();
     if let Some(row) = last_row {
@@ -211,7 +229,7 @@ pub fn adapt(command: &AdaptCommand) -> Result<()> {
             sim_s / wall_s,
             row.new_fitness_mean,
             row.new_targets_found,
-            recorder.dir().display()
+            dir.display()
         );
     }
     if let Some((missing, refused)) = adaptation.own_clock_counts() {
@@ -222,7 +240,6 @@ pub fn adapt(command: &AdaptCommand) -> Result<()> {
             adaptation.slowed_robots()
         );
     }
-    Ok(())
 }
 
 fn best_particle(adaptation: &Adaptation) -> Result<BestParticle> {

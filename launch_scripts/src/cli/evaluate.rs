@@ -13,8 +13,8 @@ use epuck_interfaces::config::{ExperimentConfig, Strategy, StrategyParams};
 use serde::Serialize;
 
 use crate::analysis::statistics::MeanSem;
+use crate::atomic::write_atomic;
 use crate::experiment::fixed::{FixedEvaluations, MAX_EVALUATIONS, evaluate_fixed};
-use crate::experiment::record::write_atomic;
 use crate::experiment::{Evaluation, RunRecorder};
 use crate::provenance::{Tool, config_toml};
 

@@ -8,7 +8,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use epuck_interfaces::config::args::ExperimentArgs;
 
-use crate::experiment::record::write_atomic;
+use crate::atomic::write_atomic;
 use crate::render::bag::{BagSelection, BagSource};
 use crate::render::job::{FrameSink, Source, paint};
 use crate::render::{

@@ -13,7 +13,7 @@ use indicatif::ProgressBar;
 use pso_adapter::Neighbourhood;
 
 use crate::analysis::sensitivity::{SENSITIVITY_CSV, SENSITIVITY_MD, replot, tornado, write_study};
-use crate::experiment::record::write_atomic;
+use crate::atomic::write_atomic;
 use crate::reproduction::grid::{BestFoundSpec, DEFAULT_MASTER_SEED, Shard};
 use crate::reproduction::runs::{Progress, load_all, prepare_dir, run_grid};
 use crate::study::sensitivity::{DEFAULT_RUNS, SensitivitySpec, all_factors, study_rows};

@@ -12,10 +12,11 @@
 //! its own PSO adapter, fed its own samples, as the adapter nodes are over DDS.
 
 mod arena;
+mod chosen;
 mod own_clocks;
 mod shared_clock;
 
-pub use own_clocks::{LOSS_INTO_ITERATION, LOST, SLOWED, chosen_robots};
+pub use chosen::{LOSS_INTO_ITERATION, LOST, SLOWED, chosen_robots};
 
 use epuck_interfaces::config::StrategyParams;
 use epuck_sim::World;

@@ -3,9 +3,8 @@
 //! most the iteration in progress and never leaves a half-written summary.
 
 use std::fs::{self, File};
-use std::io::{BufWriter, Write};
+use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use anyhow::{Context, Result};
 use epuck_interfaces::config::StrategyParams;
@@ -13,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::adaptation::IterationOutcome;
 use crate::analysis::statistics::mean_and_sem;
+use crate::atomic::write_atomic;
 use crate::provenance::{Tool, config_toml};
 use epuck_interfaces::config::ExperimentConfig;
 
@@ -234,35 +234,6 @@ impl Summary {
     }
 }
 
-/// Writes `path` atomically: a temporary file in the same directory, fsync, rename. On any
-/// error (a full disk, a read-only directory) the temporary file is removed, `path` is left
-/// as it was, and the error names `path`. The temporary's name is unique to the process and
-/// the call, so writers of the same file (the shards of a grid starting together, each
-/// writing its `grid.json`) do not rename one another's temporary away.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    static CALLS: AtomicU64 = AtomicU64::new(0);
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .with_context(|| format!("{} is not a file path", path.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.{}.{}.tmp",
-        name.to_string_lossy(),
-        std::process::id(),
-        CALLS.fetch_add(1, Ordering::Relaxed)
-    ));
-    let written = (|| -> std::io::Result<()> {
-        let mut f = File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        fs::rename(&tmp, path)
-    })();
-    written.map_err(|e| {
-        let _ = fs::remove_file(&tmp);
-        anyhow::Error::new(e).context(format!("writing {}", path.display()))
-    })
-}
-
 /// The files of one run directory.
 pub struct RunRecorder {
     dir: PathBuf,
@@ -431,51 +402,5 @@ mod tests {
         left.sort();
         assert_eq!(left, ["config.toml", "iterations.csv", "notes.txt"]);
         assert_eq!(fs::read_to_string(run.join("iterations.csv")).unwrap(), "");
-    }
-
-    #[test]
-    fn a_failed_atomic_write_names_the_file_and_leaves_no_temporary() {
-        let dir = tempfile::tempdir().unwrap();
-        // The target is a non-empty directory: the temporary is written, the rename fails.
-        let target = dir.path().join("summary.json");
-        fs::create_dir(&target).unwrap();
-        fs::write(target.join("keep"), b"x").unwrap();
-        let e = write_atomic(&target, b"{}").unwrap_err();
-        assert!(
-            format!("{e:#}").contains(&format!("writing {}", target.display())),
-            "{e:#}"
-        );
-        let left: Vec<_> = fs::read_dir(dir.path())
-            .unwrap()
-            .map(|e| e.unwrap().file_name())
-            .collect();
-        assert_eq!(left, ["summary.json"], "{left:?}");
-        // A directory that does not exist: named too.
-        let e = write_atomic(&dir.path().join("no/such/x.json"), b"{}").unwrap_err();
-        assert!(format!("{e:#}").contains("no/such/x.json"), "{e:#}");
-    }
-
-    /// Shards of a SLURM array start together and each writes the grid's `grid.json`; with
-    /// one temporary name per file, one writer's rename took the other's temporary away
-    /// ("writing grid.json: No such file or directory").
-    #[test]
-    fn concurrent_atomic_writes_of_one_file_all_succeed() {
-        let dir = tempfile::tempdir().unwrap();
-        let target = dir.path().join("grid.json");
-        std::thread::scope(|s| {
-            for _ in 0..8 {
-                s.spawn(|| {
-                    for _ in 0..200 {
-                        write_atomic(&target, b"{\"same\": true}").unwrap();
-                    }
-                });
-            }
-        });
-        assert_eq!(fs::read(&target).unwrap(), b"{\"same\": true}");
-        let left: Vec<_> = fs::read_dir(dir.path())
-            .unwrap()
-            .map(|e| e.unwrap().file_name())
-            .collect();
-        assert_eq!(left, ["grid.json"], "{left:?}");
     }
 }

@@ -132,7 +132,7 @@ pub fn run(config: &ExperimentConfig, options: &LaunchOptions) -> Result<LaunchR
         fault_plan,
         recording,
     );
-    crate::experiment::record::write_atomic(
+    crate::atomic::write_atomic(
         &options.out.join("launch.json"),
         &serde_json::to_vec_pretty(&report)?,
     )?;

@@ -13,8 +13,8 @@ use super::bag::{BagSelection, BagSource};
 use super::replay::{EvaluationChoice, SceneWatcher, frame_count, replay};
 use super::scene::{Scene, Stage, evaluation_purpose};
 use super::{RenderSettings, Renderer, png_bytes};
+use crate::atomic::write_atomic;
 use crate::experiment::Adaptation;
-use crate::experiment::record::write_atomic;
 
 /// Scenes in flight between the replay and the painter (each a few tens of kB).
 const SCENE_QUEUE: usize = 16;

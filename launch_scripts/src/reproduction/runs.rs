@@ -15,7 +15,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::grid::{GridSpec, Job, Shard};
-use crate::experiment::record::write_atomic;
+use crate::atomic::write_atomic;
 use crate::experiment::{Adaptation, BestFound, IterationRow};
 
 /// What one finished run stores.

@@ -28,9 +28,9 @@ use serde::{Deserialize, Serialize};
 
 use super::landscape::{self, LandscapeSpec};
 use crate::analysis::statistics::MeanSem;
+use crate::atomic::write_atomic;
 use crate::experiment::Adaptation;
 use crate::experiment::fixed::evaluate_fixed;
-use crate::experiment::record::write_atomic;
 use crate::reproduction::grid::{GridSpec, Shard, fnv1a};
 use crate::seeds::{Stream, derive};
 

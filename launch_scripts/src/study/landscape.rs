@@ -20,8 +20,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::analysis::statistics::{MeanSem, pearson, spearman};
+use crate::atomic::write_atomic;
 use crate::experiment::fixed::evaluate_fixed;
-use crate::experiment::record::write_atomic;
 use crate::reproduction::grid::{Shard, fnv1a};
 
 /// Levels per dimension by default (6⁴ = 1296 points).

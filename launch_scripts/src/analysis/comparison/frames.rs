@@ -11,7 +11,7 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use epuck_interfaces::config::{ExperimentConfig, Strategy};
 
-use crate::experiment::record::write_atomic;
+use crate::atomic::write_atomic;
 use crate::render::bag::BagSelection;
 use crate::render::job::{FrameSink, Source, paint};
 use crate::render::{

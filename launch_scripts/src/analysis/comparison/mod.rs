@@ -20,7 +20,7 @@ use serde::Serialize;
 use super::aggregate::{Aggregate, Evaluations, FINAL_WINDOW, aggregate};
 use super::files::csv_bytes;
 use super::statistics::MeanSem;
-use crate::experiment::record::write_atomic;
+use crate::atomic::write_atomic;
 use crate::reproduction::grid::Job;
 use crate::reproduction::runs::RunRecord;
 use crate::study::comparison::fixed::{FixedController, StrategyFixed};

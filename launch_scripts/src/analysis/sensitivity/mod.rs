@@ -13,7 +13,7 @@ use anyhow::{Context, Result};
 
 use crate::analysis::figures::{LineChart, Series, line_chart};
 use crate::analysis::files::csv_bytes;
-use crate::experiment::record::write_atomic;
+use crate::atomic::write_atomic;
 use crate::study::sensitivity::{
     Cell, LevelRow, SensitivitySpec, cell_curves, comparisons, paired,
 };

@@ -14,7 +14,7 @@ use pso_adapter::FitnessMeter;
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
-use super::own_clocks::{SLOWED, chosen_robots};
+use super::chosen::{SLOWED, chosen_robots};
 use super::{AdaptationError, Evaluation, EvaluationProfile};
 use crate::experiment::watch::{EvaluationKind as WatchedKind, EvaluationSpan, Watcher};
 use crate::seeds::{Stream, derive};

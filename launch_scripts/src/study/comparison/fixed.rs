@@ -24,7 +24,7 @@ use epuck_interfaces::config::{ExperimentConfig, ScenarioPhase, Strategy};
 use serde::{Deserialize, Serialize};
 
 use super::{CompareSpec, Condition};
-use crate::experiment::record::write_atomic;
+use crate::atomic::write_atomic;
 use crate::reproduction::grid::{Shard, fnv1a};
 use crate::seeds::{Stream, derive};
 use crate::study::baselines::{self, FixedResult, POPULATIONS};
