@@ -521,9 +521,18 @@ impl SearchController {
     /// heading: ps0, ps1, ps2, ps5, ps6, ps7 on the e-puck) reads above the threshold. The
     /// rear sensors cannot see anything we would drive into.
     fn front_obstacle(&self, proximity: &ProximityReadings) -> Option<FrontActivation> {
-        let mut blocked = false;
+        // Most control steps see nothing ahead: decide that first, and sum the sides only
+        // when something is there (the same sums, in the same order).
+        let threshold = self.config.obstacle_threshold;
+        let sides = proximity.iter().zip(&self.sensor_sides);
+        let blocked = sides
+            .clone()
+            .any(|(&reading, &side)| side != SensorSide::Rear && reading > threshold);
+        if !blocked {
+            return None;
+        }
         let mut front = FrontActivation::default();
-        for (&reading, &side) in proximity.iter().zip(&self.sensor_sides) {
+        for (&reading, &side) in sides {
             match side {
                 SensorSide::Rear => continue,
                 SensorSide::Right => front.right += reading,
@@ -531,9 +540,8 @@ impl SearchController {
                 SensorSide::Ahead => {}
             }
             front.peak = front.peak.max(reading);
-            blocked |= reading > self.config.obstacle_threshold;
         }
-        blocked.then_some(front)
+        Some(front)
     }
 
     fn start_forward_step(&mut self) {
