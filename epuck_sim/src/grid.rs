@@ -106,11 +106,6 @@ impl CellGrid {
             }
         }
     }
-
-    /// Bytes held by the grid's buffers.
-    pub fn heap_bytes(&self) -> usize {
-        (self.start.capacity() + self.items.capacity() + self.cell_of.capacity()) * size_of::<u32>()
-    }
 }
 
 #[cfg(test)]

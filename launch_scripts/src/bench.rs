@@ -8,14 +8,23 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result};
 use clap::Args;
 use epuck_interfaces::config::args::FixedExperimentArgs;
+use epuck_interfaces::paper;
 use rapier2d::prelude::*;
 
 use crate::experiment::{Adaptation, EvaluationProfile, ExperimentConfig};
 
-/// Measured evaluations of a 50-robot swarm; larger swarms run fewer (about the same
-/// number of robot-steps), at least [`MIN_SCALED_EVALUATIONS`].
+/// Measured evaluations of a swarm of the paper's size ([`paper::ROBOTS`]); other swarms
+/// run about the same number of robot-steps ([`default_evaluations`]), at least
+/// [`MIN_SCALED_EVALUATIONS`].
 const DEFAULT_EVALUATIONS: usize = 21;
 const MIN_SCALED_EVALUATIONS: usize = 3;
+
+/// How many evaluations `robots` robots run when `--evaluations` is not given.
+fn default_evaluations(robots: usize) -> usize {
+    (DEFAULT_EVALUATIONS * paper::ROBOTS)
+        .div_ceil(robots.max(1))
+        .max(MIN_SCALED_EVALUATIONS)
+}
 /// The most swarm sizes one `--scale` takes.
 const MAX_SIZES: usize = 16;
 
@@ -102,7 +111,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     if !args.scale.is_empty() {
         return run_scaled(args, &config);
     }
-    let evaluations = args.evaluations.unwrap_or(DEFAULT_EVALUATIONS);
+    let evaluations = args
+        .evaluations
+        .unwrap_or_else(|| default_evaluations(config.world.robots));
     let steps = config.steps_per_evaluation();
     let robots = config.world.robots;
     let m = measure(&config, evaluations)?;
@@ -209,11 +220,7 @@ fn run_scaled(args: &BenchArgs, config: &ExperimentConfig) -> Result<()> {
     println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let mut first_ns = None;
     for (n, c) in sizes.iter().zip(&configs) {
-        let evaluations = args.evaluations.unwrap_or(
-            (DEFAULT_EVALUATIONS * 50)
-                .div_ceil(*n)
-                .max(MIN_SCALED_EVALUATIONS),
-        );
+        let evaluations = args.evaluations.unwrap_or_else(|| default_evaluations(*n));
         let m = measure(c, evaluations)?;
         let steps = c.steps_per_evaluation() as f64;
         let ns = m.total_ms * 1e6 / (steps * *n as f64);
@@ -312,4 +319,40 @@ fn full_pipeline_baseline_ms(config: &ExperimentConfig, steps: u64, salt: u64) -
         spent += t.elapsed();
     }
     ms(spent)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_scaled_swarm_keeps_the_density_of_robots_and_targets() {
+        let config = ExperimentConfig::default();
+        let scaled = at_density(&config, 500).unwrap();
+        assert_eq!(scaled.world.robots, 500);
+        let side = config.world.arena.width_m * 10f64.sqrt();
+        assert!((scaled.world.arena.width_m - side).abs() < 1e-12);
+        assert!((scaled.world.arena.height_m - side).abs() < 1e-12);
+        let targets = |c: &ExperimentConfig| {
+            c.scenario
+                .phases
+                .iter()
+                .map(|p| p.targets)
+                .collect::<Vec<_>>()
+        };
+        let expected: Vec<usize> = targets(&config).iter().map(|t| t * 10).collect();
+        assert_eq!(targets(&scaled), expected);
+        // The size the configuration already has changes nothing.
+        let same = at_density(&config, config.world.robots).unwrap();
+        assert_eq!(same.world.arena.width_m, config.world.arena.width_m);
+        assert_eq!(targets(&same), targets(&config));
+    }
+
+    #[test]
+    fn larger_swarms_run_fewer_evaluations_but_at_least_three() {
+        assert_eq!(default_evaluations(paper::ROBOTS), DEFAULT_EVALUATIONS);
+        assert_eq!(default_evaluations(500), MIN_SCALED_EVALUATIONS);
+        assert_eq!(default_evaluations(5), 210);
+        assert_eq!(default_evaluations(0), DEFAULT_EVALUATIONS * paper::ROBOTS);
+    }
 }

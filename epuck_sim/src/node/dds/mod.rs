@@ -286,17 +286,8 @@ impl Run<'_> {
                     ));
                     break;
                 }
-                let tick = tokio::time::sleep(Duration::from_millis(20));
-                tokio::pin!(tick);
-                loop {
-                    tokio::select! {
-                        item = commands.next() => match item {
-                            Some(item) => self.on_command(item, None),
-                            None => break,
-                        },
-                        _ = &mut tick => break,
-                    }
-                }
+                self.take_commands_until(commands, Instant::now() + Duration::from_millis(20))
+                    .await;
             }
         }
         if !o.start_delay.is_zero() {
@@ -348,14 +339,13 @@ impl Run<'_> {
         awaited
     }
 
-    /// Real time: take commands until the next tick. Awaits nobody.
-    async fn collect_realtime(
+    /// Take every command that arrives until `deadline` (or until the streams end).
+    async fn take_commands_until(
         &mut self,
         commands: &mut SelectAll<CommandStream<'_>>,
-        pace: &mut Pace,
-    ) -> usize {
-        self.board.begin_step(|_| false);
-        let tick = tokio::time::sleep_until(pace.next_tick.into());
+        deadline: Instant,
+    ) {
+        let tick = tokio::time::sleep_until(deadline.into());
         tokio::pin!(tick);
         loop {
             tokio::select! {
@@ -366,6 +356,16 @@ impl Run<'_> {
                 _ = &mut tick => break,
             }
         }
+    }
+
+    /// Real time: take commands until the next tick. Awaits nobody.
+    async fn collect_realtime(
+        &mut self,
+        commands: &mut SelectAll<CommandStream<'_>>,
+        pace: &mut Pace,
+    ) -> usize {
+        self.board.begin_step(|_| false);
+        self.take_commands_until(commands, pace.next_tick).await;
         pace.next_tick += pace.period;
         // Fell far behind (suspended, overloaded): do not race to catch up.
         let now = Instant::now();
