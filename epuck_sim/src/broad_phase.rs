@@ -9,6 +9,10 @@
 #[derive(Debug, Clone, Default)]
 pub struct SweepAndPrune {
     order: Vec<u32>,
+    /// The robots' x and y in `order`'s order, so that the sort and the sweep read
+    /// memory in sequence rather than through the index.
+    sorted_x: Vec<f64>,
+    sorted_y: Vec<f64>,
     pairs: Vec<(u32, u32)>,
 }
 
@@ -16,6 +20,8 @@ impl SweepAndPrune {
     pub fn new(robots: usize) -> Self {
         Self {
             order: (0..robots as u32).collect(),
+            sorted_x: Vec::with_capacity(robots),
+            sorted_y: Vec::with_capacity(robots),
             pairs: Vec::new(),
         }
     }
@@ -24,29 +30,37 @@ impl SweepAndPrune {
     /// closer than `reach_m`. Pairs come as `(lower index, higher index)` in a deterministic
     /// order.
     pub fn update(&mut self, x: &[f64], y: &[f64], reach_m: f64) -> &[(u32, u32)] {
-        let order = &mut self.order;
+        let (order, sorted_x, sorted_y) = (&mut self.order, &mut self.sorted_x, &mut self.sorted_y);
+        sorted_x.clear();
+        sorted_x.extend(order.iter().map(|&i| x[i as usize]));
         // Insertion sort: near-linear on the nearly sorted order of the previous step.
         for k in 1..order.len() {
-            let item = order[k];
-            let key = x[item as usize];
+            let (item, key) = (order[k], sorted_x[k]);
             let mut j = k;
-            while j > 0 && x[order[j - 1] as usize] > key {
+            while j > 0 && sorted_x[j - 1] > key {
                 order[j] = order[j - 1];
+                sorted_x[j] = sorted_x[j - 1];
                 j -= 1;
             }
             order[j] = item;
+            sorted_x[j] = key;
         }
+        sorted_y.clear();
+        sorted_y.extend(order.iter().map(|&i| y[i as usize]));
         self.pairs.clear();
         let reach2 = reach_m * reach_m;
-        for (k, &a) in order.iter().enumerate() {
-            let (xa, ya) = (x[a as usize], y[a as usize]);
-            for &b in &order[k + 1..] {
-                let dx = x[b as usize] - xa;
+        let n = order.len();
+        let (xs, ys) = (&sorted_x[..n], &sorted_y[..n]);
+        for k in 0..n {
+            let (a, xa, ya) = (order[k], xs[k], ys[k]);
+            for j in k + 1..n {
+                let dx = xs[j] - xa;
                 if dx >= reach_m {
                     break;
                 }
-                let dy = y[b as usize] - ya;
+                let dy = ys[j] - ya;
                 if dx * dx + dy * dy < reach2 {
+                    let b = order[j];
                     self.pairs.push((a.min(b), a.max(b)));
                 }
             }

@@ -108,8 +108,11 @@ impl World {
         // hits it within `mount + range` of its robot's centre, so a pair farther apart
         // than that and a body radius has no hit to find: its 16 rays are skipped (the
         // margin, far above rounding, keeps every hit the rays would find).
-        let reach = g.proximity_mount_radius_m + range + r + 1e-9;
+        let mount = g.proximity_mount_radius_m;
+        let reach = mount + range + r + RAY_MARGIN_M;
         let reach2 = reach * reach;
+        let inside_reach2 = (mount + r + RAY_MARGIN_M).powi(2);
+        let disc_reach2 = (r + RAY_MARGIN_M).powi(2);
         for &(a, b) in self.broad_phase.pairs() {
             let (a, b) = (a as usize, b as usize);
             let (pa, pb) = ((self.x[a], self.y[a]), (self.x[b], self.y[b]));
@@ -118,11 +121,28 @@ impl World {
             }
             for (me, (mx, my), (cx, cy)) in [(a, pa, pb), (b, pb, pa)] {
                 let (c, s) = self.heading_dir[me];
+                // The other centre in this robot's frame: a sensor's ray can only hit the
+                // disc if it points at it (`along` past the mount) and passes within a
+                // radius of its centre (`across`), or if it starts inside the disc. Rays
+                // that fail both, by more than the margin, cannot hit; the others are
+                // traced exactly as before, so every hit and its distance are unchanged.
+                let (rx, ry) = (cx - mx, cy - my);
+                let (qx, qy) = (c * rx + s * ry, c * ry - s * rx);
+                let q2 = qx * qx + qy * qy;
+                let may_start_inside = q2 <= inside_reach2;
                 let hits = &mut self.ray_hits[me];
                 for (k, &(lc, ls)) in self.sensor_dirs.iter().enumerate() {
+                    let along = qx * lc + qy * ls;
+                    let across = qx * ls - qy * lc;
+                    let ahead = along > mount - RAY_MARGIN_M && across * across <= disc_reach2;
+                    let inside =
+                        may_start_inside && q2 - 2.0 * mount * along + mount * mount <= disc_reach2;
+                    if !(ahead || inside) {
+                        continue;
+                    }
                     let (dx, dy) = (c * lc - s * ls, s * lc + c * ls);
-                    let ox = mx + dx * g.proximity_mount_radius_m;
-                    let oy = my + dy * g.proximity_mount_radius_m;
+                    let ox = mx + dx * mount;
+                    let oy = my + dy * mount;
                     if let Some(t) = ray_disc(ox, oy, dx, dy, cx, cy, r)
                         && t <= range
                         && t < hits[k]
@@ -155,9 +175,21 @@ impl World {
     }
 }
 
+/// Slack in the tests that skip IR rays (metres): far above the rounding of positions in
+/// any arena (≈ 1e-14 m at 40 m), far below any distance a sensor resolves.
+const RAY_MARGIN_M: f64 = 1e-9;
+
 /// Distance along a unit ray from (ox, oy) to a disc, if it hits within the ray's forward
 /// half; 0 when the origin is inside the disc.
-fn ray_disc(ox: f64, oy: f64, dx: f64, dy: f64, cx: f64, cy: f64, r: f64) -> Option<f64> {
+pub(super) fn ray_disc(
+    ox: f64,
+    oy: f64,
+    dx: f64,
+    dy: f64,
+    cx: f64,
+    cy: f64,
+    r: f64,
+) -> Option<f64> {
     let (fx, fy) = (ox - cx, oy - cy);
     let c = fx * fx + fy * fy - r * r;
     if c <= 0.0 {

@@ -93,3 +93,68 @@ fn brightest_neighbour_ties_go_to_the_lowest_index() {
         assert_eq!(brightest.robot_id, 12);
     }
 }
+
+#[test]
+fn skipped_rays_miss() {
+    // Robots crowded into a small arena (many touching, some overlapping before contacts
+    // push them apart): the robot-ray hits after each step equal those of tracing every
+    // ray of every robot at every other robot, which skips nothing.
+    let config = WorldConfig {
+        robots: 120,
+        arena: epuck_interfaces::config::world::ArenaConfig {
+            width_m: 1.5,
+            height_m: 1.5,
+        },
+        ..WorldConfig::default()
+    };
+    let mut world = World::with_grid_min_points(config, 0, 10.0, 5, usize::MAX).unwrap();
+    let g = world.config.geometry.clone();
+    let range = world.config.proximity.range_m();
+    let (w, h) = (world.config.arena.width_m, world.config.arena.height_m);
+    let mut rng = Pcg64Mcg::seed_from_u64(9);
+    let mut commands = vec![VelocityCommand::default(); 120];
+    let mut robot_hits = 0;
+    for step in 0..60 {
+        if step % 10 == 0 {
+            for c in &mut commands {
+                *c = VelocityCommand {
+                    linear_m_s: rng.random_range(-0.05..0.13),
+                    angular_rad_s: rng.random_range(-2.0..2.0),
+                };
+            }
+        }
+        world.step(&commands).unwrap();
+        for i in 0..120 {
+            let (c, s) = world.heading_dir[i];
+            for (k, &(lc, ls)) in world.sensor_dirs.iter().enumerate() {
+                let (dx, dy) = (c * lc - s * ls, s * lc + c * ls);
+                let ox = world.x[i] + dx * g.proximity_mount_radius_m;
+                let oy = world.y[i] + dy * g.proximity_mount_radius_m;
+                let mut best = f64::INFINITY;
+                for j in (0..120).filter(|&j| j != i) {
+                    let hit =
+                        sensing::ray_disc(ox, oy, dx, dy, world.x[j], world.y[j], g.body_radius_m);
+                    if let Some(t) = hit.filter(|&t| t <= range) {
+                        best = best.min(t);
+                    }
+                }
+                let traced = world.ray_hits[i][k];
+                // A wall nearer than every robot is the only other thing a ray reports.
+                let near_wall = ox < range || oy < range || ox > w - range || oy > h - range;
+                if best.is_finite() {
+                    robot_hits += 1;
+                    assert!(
+                        traced == best || (near_wall && traced < best),
+                        "robot {i} sensor {k} step {step}: {traced} against {best}"
+                    );
+                } else {
+                    assert!(traced.is_infinite() || near_wall, "robot {i} sensor {k}");
+                }
+            }
+        }
+    }
+    assert!(
+        robot_hits > 1000,
+        "only {robot_hits} robot hits: not crowded enough"
+    );
+}
