@@ -1,0 +1,148 @@
+//! Many endpoints in one participant, as in a one-process launch (every robot's nodes share
+//! the simulator's participant).
+//!
+//! - A DataReader or DataWriter holds no socketpair unless someone registers it with a mio
+//!   poll (the rustdds patch in `third_party/rustdds/src/mio_source.rs`): upstream made one
+//!   per reader and one per status channel, two descriptors each, ≈ 140 per robot, so a
+//!   process under this machine's 20 000-file limit held ≈ 140 robots.
+//! - Every reader still hears every writer on a shared topic, whichever of the two was
+//!   created first, and each robot's own topic only its own writer: the poll channels that
+//!   discovery registers (its built-in readers) are now made at registration.
+//!
+//! Run inside the private network namespace:
+//! `tools/netns-run cargo test -p epuck_sim --features ros --test participant_endpoints`.
+
+use std::collections::BTreeSet;
+use std::time::{Duration, Instant};
+
+use epuck_interfaces::msg::geometry_msgs::{Twist, Vector3};
+use futures::StreamExt;
+use futures::stream::SelectAll;
+use ros2_client::{
+    Context, ContextOptions, MessageTypeName, Name, NodeName, NodeOptions, QosProfile,
+};
+use test_support::ros_env::require_private_netns;
+
+const DOMAIN: u16 = 77;
+/// Writers and readers on the shared topic, created alternately.
+const PAIRS: usize = 24;
+/// Topics of one writer and one reader each, as a robot's own topics.
+const PRIVATE_TOPICS: usize = 24;
+
+fn open_files() -> usize {
+    std::fs::read_dir("/proc/self/fd")
+        .expect("/proc/self/fd lists this process's open files")
+        .count()
+}
+
+fn qos() -> QosProfile {
+    epuck_sim::node::dds::reader_qos(false)
+}
+
+#[test]
+fn endpoints_cost_no_file_descriptors_and_all_match() {
+    require_private_netns();
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_time()
+        .build()
+        .unwrap();
+    rt.block_on(async {
+        let context = Context::with_options(ContextOptions::new().domain_id(DOMAIN)).unwrap();
+        let mut node = context
+            .new_node(
+                NodeName::new("/", "endpoints").unwrap(),
+                NodeOptions::new().enable_rosout(false),
+            )
+            .unwrap();
+        let twist = MessageTypeName::new(Twist::PACKAGE, Twist::NAME);
+        let before = open_files();
+        let shared = node
+            .create_topic(&Name::new("/", "shared").unwrap(), twist.clone(), &qos())
+            .unwrap();
+        let mut writers = Vec::new();
+        let mut readers = Vec::new();
+        for i in 0..PAIRS {
+            // Alternate which comes first, so both orders of creation are matched.
+            if i % 2 == 0 {
+                writers.push(node.create_publisher::<Twist>(&shared, Some(qos())).unwrap());
+                readers.push(node.create_subscription::<Twist>(&shared, Some(qos())).unwrap());
+            } else {
+                readers.push(node.create_subscription::<Twist>(&shared, Some(qos())).unwrap());
+                writers.push(node.create_publisher::<Twist>(&shared, Some(qos())).unwrap());
+            }
+        }
+        let mut private = Vec::new();
+        for i in 0..PRIVATE_TOPICS {
+            let t = node
+                .create_topic(
+                    &Name::new(&format!("/robot_{i}"), "private").unwrap(),
+                    twist.clone(),
+                    &qos(),
+                )
+                .unwrap();
+            let w = node.create_publisher::<Twist>(&t, Some(qos())).unwrap();
+            let r = node.create_subscription::<Twist>(&t, Some(qos())).unwrap();
+            private.push((w, r));
+        }
+        let endpoints = 2 * PAIRS + 2 * PRIVATE_TOPICS;
+        let grown = open_files().saturating_sub(before);
+        // Upstream: 4 descriptors per reader (its poll channel and its status channel) and
+        // 2 per writer, 288 here. A handful may come and go (the interface table, logs).
+        assert!(
+            grown < endpoints / 4,
+            "{endpoints} endpoints opened {grown} file descriptors"
+        );
+
+        // Every writer sends its index until every reader has heard every writer.
+        let mut streams = SelectAll::new();
+        for (r, reader) in readers.iter().enumerate() {
+            streams.push(Box::pin(reader.async_stream().map(move |m| (r, m))));
+        }
+        let mut private_streams = SelectAll::new();
+        for (i, (_, reader)) in private.iter().enumerate() {
+            private_streams.push(Box::pin(reader.async_stream().map(move |m| (i, m))));
+        }
+        let mut heard = vec![BTreeSet::new(); PAIRS];
+        let mut private_heard = BTreeSet::new();
+        let deadline = Instant::now() + Duration::from_secs(60);
+        while heard.iter().any(|h| h.len() < PAIRS) || private_heard.len() < PRIVATE_TOPICS {
+            assert!(
+                Instant::now() < deadline,
+                "after 60 s: shared topic, writers heard per reader {:?}; private topics \
+                 heard {}/{PRIVATE_TOPICS}",
+                heard.iter().map(BTreeSet::len).collect::<Vec<_>>(),
+                private_heard.len()
+            );
+            for (w, writer) in writers.iter().enumerate() {
+                let m = Twist {
+                    linear: Vector3::new(w as f64, 0.0, 0.0),
+                    angular: Vector3::new(0.0, 0.0, 0.0),
+                };
+                writer.async_publish(m).await.unwrap();
+            }
+            for (i, (writer, _)) in private.iter().enumerate() {
+                let m = Twist {
+                    linear: Vector3::new(i as f64, 0.0, 0.0),
+                    angular: Vector3::new(0.0, 0.0, 0.0),
+                };
+                writer.async_publish(m).await.unwrap();
+            }
+            let pause = tokio::time::sleep(Duration::from_millis(200));
+            tokio::pin!(pause);
+            loop {
+                tokio::select! {
+                    _ = &mut pause => break,
+                    Some((r, m)) = streams.next() => {
+                        let (m, _) = m.expect("a decodable sample");
+                        heard[r].insert(m.linear.x as usize);
+                    }
+                    Some((i, m)) = private_streams.next() => {
+                        let (m, _) = m.expect("a decodable sample");
+                        assert_eq!(m.linear.x as usize, i, "robot_{i}/private got another's sample");
+                        private_heard.insert(i);
+                    }
+                }
+            }
+        }
+    });
+}
