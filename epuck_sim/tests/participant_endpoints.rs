@@ -35,6 +35,14 @@ fn open_files() -> usize {
         .count()
 }
 
+/// A sample that names its writer: linear x = the writer's index.
+fn numbered(index: usize) -> Twist {
+    Twist {
+        linear: Vector3::new(index as f64, 0.0, 0.0),
+        angular: Vector3::new(0.0, 0.0, 0.0),
+    }
+}
+
 fn qos() -> QosProfile {
     epuck_sim::node::dds::reader_qos(false)
 }
@@ -114,18 +122,10 @@ fn endpoints_cost_no_file_descriptors_and_all_match() {
                 private_heard.len()
             );
             for (w, writer) in writers.iter().enumerate() {
-                let m = Twist {
-                    linear: Vector3::new(w as f64, 0.0, 0.0),
-                    angular: Vector3::new(0.0, 0.0, 0.0),
-                };
-                writer.async_publish(m).await.unwrap();
+                writer.async_publish(numbered(w)).await.unwrap();
             }
             for (i, (writer, _)) in private.iter().enumerate() {
-                let m = Twist {
-                    linear: Vector3::new(i as f64, 0.0, 0.0),
-                    angular: Vector3::new(0.0, 0.0, 0.0),
-                };
-                writer.async_publish(m).await.unwrap();
+                writer.async_publish(numbered(i)).await.unwrap();
             }
             let pause = tokio::time::sleep(Duration::from_millis(200));
             tokio::pin!(pause);
