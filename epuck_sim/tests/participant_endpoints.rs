@@ -8,6 +8,12 @@
 //! - Every reader still hears every writer on a shared topic, whichever of the two was
 //!   created first, and each robot's own topic only its own writer: the poll channels that
 //!   discovery registers (its built-in readers) are now made at registration.
+//! - A HEARTBEAT meant for one reader is taken by that reader only (the rustdds patch in
+//!   `third_party/rustdds/src/rtps/writer.rs`): upstream addressed the one a writer sends a
+//!   newly matched reader, and the periodic one to readers behind, to every reader, so each
+//!   reader of the writer in the participant answered with an ACKNACK, N^3 datagrams while
+//!   N writers and N readers of one topic are created. Counted as the UDP datagrams this
+//!   network namespace sends while the test's endpoints match.
 //!
 //! Run inside the private network namespace:
 //! `tools/netns-run cargo test -p epuck_sim --features ros --test participant_endpoints`.
@@ -28,6 +34,19 @@ const DOMAIN: u16 = 77;
 const PAIRS: usize = 24;
 /// Topics of one writer and one reader each, as a robot's own topics.
 const PRIVATE_TOPICS: usize = 24;
+
+/// UDP datagrams sent in this network namespace so far (`/proc/net/snmp`, `Udp:
+/// OutDatagrams`).
+fn udp_datagrams_sent() -> u64 {
+    let snmp = std::fs::read_to_string("/proc/net/snmp").expect("/proc/net/snmp is readable");
+    let mut udp = snmp.lines().filter(|l| l.starts_with("Udp: "));
+    let (names, values) = (udp.next().unwrap(), udp.next().unwrap());
+    let column = names
+        .split_whitespace()
+        .position(|n| n == "OutDatagrams")
+        .expect("Udp: OutDatagrams in /proc/net/snmp");
+    values.split_whitespace().nth(column).unwrap().parse().unwrap()
+}
 
 fn open_files() -> usize {
     std::fs::read_dir("/proc/self/fd")
@@ -64,6 +83,7 @@ fn endpoints_cost_no_file_descriptors_and_all_match() {
             .unwrap();
         let twist = MessageTypeName::new(Twist::PACKAGE, Twist::NAME);
         let before = open_files();
+        let sent_before = udp_datagrams_sent();
         let shared = node
             .create_topic(&Name::new("/", "shared").unwrap(), twist.clone(), &qos())
             .unwrap();
@@ -99,6 +119,15 @@ fn endpoints_cost_no_file_descriptors_and_all_match() {
         assert!(
             grown < endpoints / 4,
             "{endpoints} endpoints opened {grown} file descriptors"
+        );
+
+        // Matching is done in the participant's event loop; let it finish before counting.
+        tokio::time::sleep(Duration::from_secs(3)).await;
+        // 1700-1850 measured here; 11 200 when HEARTBEATs for one reader went to all.
+        let sent = udp_datagrams_sent() - sent_before;
+        assert!(
+            sent < 4000,
+            "{sent} datagrams sent while {endpoints} endpoints in one participant matched"
         );
 
         // Every writer sends its index until every reader has heard every writer.
@@ -146,3 +175,4 @@ fn endpoints_cost_no_file_descriptors_and_all_match() {
         }
     });
 }
+
