@@ -45,7 +45,12 @@ fn udp_datagrams_sent() -> u64 {
         .split_whitespace()
         .position(|n| n == "OutDatagrams")
         .expect("Udp: OutDatagrams in /proc/net/snmp");
-    values.split_whitespace().nth(column).unwrap().parse().unwrap()
+    values
+        .split_whitespace()
+        .nth(column)
+        .unwrap()
+        .parse()
+        .unwrap()
 }
 
 fn open_files() -> usize {
@@ -175,4 +180,3 @@ fn endpoints_cost_no_file_descriptors_and_all_match() {
         }
     });
 }
-
