@@ -213,6 +213,14 @@ fn run_swarm(subscribe_everything: bool, domain: u16) {
         "the start wait let the run begin early"
     );
     assert!(s["all_connected_after_s"].is_number());
+    // Once they are connected, the simulator waits until no new match came for
+    // `--settle-s` (default) before the first step.
+    let settle_s = epuck_sim::node::settings::DEFAULT_SETTLE_S;
+    assert!(
+        s["start_wait_s"].as_f64().unwrap() >= settle_s,
+        "started {} s after the wait began, before {settle_s} s without a new match",
+        s["start_wait_s"]
+    );
     // Every robot answered every step it saw, and every step was answered by all.
     assert!(
         answered.iter().all(|&a| a == STEPS),

@@ -90,6 +90,7 @@ fn every_node_binary_derives_what_the_launcher_derives() {
     let stepping = Stepping {
         lockstep_timeout: std::time::Duration::from_millis(200),
         start_timeout: std::time::Duration::from_secs(60),
+        settle: std::time::Duration::from_secs_f64(epuck_sim::node::settings::DEFAULT_SETTLE_S),
         start_delay: std::time::Duration::ZERO,
     };
     let launcher = plan::sim_settings(&config, 0, stepping, false).unwrap();

@@ -25,6 +25,15 @@ pub const NODE_NAME: &str = "epuck_sim";
 /// otherwise (`swarm launch` has the same flag and default).
 pub const DEFAULT_LOCKSTEP_TIMEOUT_MS: u64 = 200;
 
+/// Wall seconds without a new match after the robots are connected before step 0 unless
+/// told otherwise (`swarm launch` has the same flag and default), or a tenth of the time
+/// they took to connect if that is longer. In one process every endpoint is in the
+/// discovery database as soon as it exists, so robots count as connected while their
+/// participant is still matching their links (the adapters' all-to-all particle states;
+/// adapter to search node): at 500 robots the first 3 to 5 steps timed out for it
+/// (BENCHMARKS.md, "Over DDS at scale").
+pub const DEFAULT_SETTLE_S: f64 = 1.0;
+
 /// How the node advances the world.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -81,6 +90,9 @@ pub struct Options {
     /// `observation:2` (two readers); empty: `odom` or `observation`.
     pub wait_for_readers: Vec<String>,
     pub start_timeout: Duration,
+    /// Once the robots waited for are connected, wait until this node has seen no new
+    /// match for this long (within `start_timeout`): see [`DEFAULT_SETTLE_S`].
+    pub settle: Duration,
     /// After the start wait, this much longer before step 0 (for tools started beside the
     /// simulator to discover the topics).
     pub start_delay: Duration,
@@ -114,6 +126,7 @@ impl Default for Options {
             wait_for_robots: 0,
             wait_for_readers: Vec::new(),
             start_timeout: Duration::from_secs(30),
+            settle: Duration::from_secs_f64(DEFAULT_SETTLE_S),
             start_delay: Duration::ZERO,
             run_for: RunFor::Experiment,
             progress_every: Some(Duration::from_secs(5)),
@@ -175,6 +188,12 @@ pub struct Args {
     /// Longest wait for `--wait-for-robots`, in wall seconds.
     #[arg(long, default_value_t = Options::default().start_timeout.as_secs_f64())]
     pub start_timeout_s: f64,
+    /// With `--wait-for-robots`: once they are connected, wait until this many wall seconds
+    /// (or a tenth of the time they took to connect, if longer) pass without a new match of
+    /// DDS endpoints (within `--start-timeout-s`), so that every link of a robot is matched
+    /// before the first step (0: start at once).
+    #[arg(long, default_value_t = DEFAULT_SETTLE_S)]
+    pub settle_s: f64,
     /// After the start wait, wait this many wall seconds more before the first step (for
     /// tools started beside the simulator to discover the topics).
     #[arg(long, default_value_t = 0.0)]
@@ -245,6 +264,7 @@ impl Args {
             wait_for_robots: self.wait_for_robots,
             wait_for_readers: self.wait_for_readers.clone(),
             start_timeout: seconds("--start-timeout-s", self.start_timeout_s)?,
+            settle: seconds("--settle-s", self.settle_s)?,
             start_delay: seconds("--start-after-s", self.start_after_s)?,
             run_for: match (self.steps, self.endless) {
                 (Some(n), _) => RunFor::Steps(n),

@@ -34,6 +34,12 @@ pub struct LaunchArgs {
     /// Longest wait, in wall seconds, for every robot to connect before the first step.
     #[arg(long, default_value_t = 60.0)]
     start_timeout_s: f64,
+    /// Once every robot is connected, wait until this many wall seconds (or a tenth of the
+    /// time they took to connect, if longer) pass without a new match of DDS endpoints, so
+    /// that every robot's links (the adapters' particle states, adapter to search node) are
+    /// matched before the first step (0: start at once).
+    #[arg(long, default_value_t = epuck_sim::node::settings::DEFAULT_SETTLE_S)]
+    settle_s: f64,
     /// Once every robot is connected, wait this many wall seconds more before the first
     /// step, so that tools started beside the launch (rclpy scripts, RViz) discover the
     /// topics and miss nothing.
@@ -169,6 +175,7 @@ pub fn launch(args: &LaunchArgs) -> Result<()> {
         stepping: Stepping {
             lockstep_timeout: Duration::from_millis(args.lockstep_timeout_ms),
             start_timeout: seconds("--start-timeout-s", args.start_timeout_s)?,
+            settle: seconds("--settle-s", args.settle_s)?,
             start_delay: seconds("--start-after-s", args.start_after_s)?,
         },
     };

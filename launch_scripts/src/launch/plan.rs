@@ -23,6 +23,8 @@ pub struct Stepping {
     pub lockstep_timeout: Duration,
     /// Longest wait for every robot to be connected before step 0.
     pub start_timeout: Duration,
+    /// Then until no new match was seen for this long (within `start_timeout`).
+    pub settle: Duration,
     /// Then wait this much longer (for external tools to discover the topics).
     pub start_delay: Duration,
 }
@@ -44,6 +46,7 @@ pub fn sim_settings(
         // The search node and the adapter both read `observation`.
         wait_for_readers: vec!["observation:2".into()],
         start_timeout: stepping.start_timeout,
+        settle: stepping.settle,
         lockstep_timeout: stepping.lockstep_timeout,
         start_delay: stepping.start_delay,
         run_for: RunFor::Experiment,
@@ -161,6 +164,7 @@ mod tests {
         let stepping = Stepping {
             lockstep_timeout: Duration::from_millis(200),
             start_timeout: Duration::from_secs(30),
+            settle: Duration::from_secs(1),
             start_delay: Duration::ZERO,
         };
         let s = sim_settings(&c, 3, stepping, true).unwrap();

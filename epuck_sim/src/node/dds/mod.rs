@@ -13,7 +13,7 @@ use epuck_interfaces::dds::{self as shared, DdsError, WarnCounter, dds};
 use epuck_interfaces::msg::geometry_msgs::Twist;
 use epuck_interfaces::proximity::IrInverse;
 use futures::stream::{SelectAll, Stream, StreamExt};
-use ros2_client::{Context, MessageInfo, QosProfile, ReadResult};
+use ros2_client::{Context, MessageInfo, NodeEvent, QosProfile, ReadResult};
 use tokio::sync::watch;
 
 use super::core::convert::{self, RobotFrames};
@@ -289,6 +289,9 @@ impl Run<'_> {
                 self.take_commands_until(commands, Instant::now() + Duration::from_millis(20))
                     .await;
             }
+            if !o.settle.is_zero() {
+                self.settle(commands, stop, deadline).await;
+            }
         }
         if !o.start_delay.is_zero() {
             tokio::time::sleep(o.start_delay).await;
@@ -307,6 +310,42 @@ impl Run<'_> {
                 self.started.elapsed().as_secs_f64()
             )
         });
+    }
+
+    /// Until this node's spinner has reported no new match of DDS endpoints for `settle`,
+    /// or for a tenth of the time the robots took to connect if that is longer (or the
+    /// start deadline, or a stop). In one process the robots count as connected as soon as
+    /// their endpoints exist, while the participant may still be matching them
+    /// ([`super::settings::DEFAULT_SETTLE_S`]). What follows the last match (the first
+    /// HEARTBEAT and ACKNACK of each pair) grows with the swarm as the connection time
+    /// does: at 500 robots a quiet second still left step 0 late, five did not.
+    async fn settle(
+        &mut self,
+        commands: &mut SelectAll<CommandStream<'_>>,
+        stop: &watch::Receiver<bool>,
+        deadline: Instant,
+    ) {
+        let Some(events) = self.e.base.node.status_receiver() else {
+            return;
+        };
+        let settle = self
+            .settings
+            .options
+            .settle
+            .max(self.started.elapsed() / 10);
+        let mut quiet_since = Instant::now();
+        loop {
+            while let Ok(event) = events.try_recv() {
+                if matches!(event, NodeEvent::Graph(_)) {
+                    quiet_since = Instant::now();
+                }
+            }
+            if quiet_since.elapsed() >= settle || Instant::now() >= deadline || *stop.borrow() {
+                break;
+            }
+            self.take_commands_until(commands, Instant::now() + Duration::from_millis(20))
+                .await;
+        }
     }
 
     /// Lockstep: wait until every awaited robot answered the step published at
