@@ -76,6 +76,8 @@ fn run_swarm(subscribe_everything: bool, domain: u16) {
             "8",
             "--wait-for-robots",
             &ROBOTS.to_string(),
+            "--settle-s",
+            "1",
             "--steps",
             &STEPS.to_string(),
             "--progress-s",
@@ -214,12 +216,11 @@ fn run_swarm(subscribe_everything: bool, domain: u16) {
     );
     assert!(s["all_connected_after_s"].is_number());
     // Once they are connected, the simulator waits until no new match came for
-    // `--settle-s` (default) before the first step.
-    let settle_s = epuck_sim::node::settings::DEFAULT_SETTLE_S;
+    // `--settle-s` before the first step.
     assert!(
-        s["start_wait_s"].as_f64().unwrap() >= settle_s,
-        "started {} s after the wait began, before {settle_s} s without a new match",
-        s["start_wait_s"]
+        s["settle_s"].as_f64().unwrap() >= 1.0,
+        "started {} s after the robots were connected, before 1 s without a new match",
+        s["settle_s"]
     );
     // Every robot answered every step it saw, and every step was answered by all.
     assert!(

@@ -30,8 +30,8 @@ pub const DEFAULT_LOCKSTEP_TIMEOUT_MS: u64 = 200;
 /// they took to connect if that is longer. In one process every endpoint is in the
 /// discovery database as soon as it exists, so robots count as connected while their
 /// participant is still matching their links (the adapters' all-to-all particle states;
-/// adapter to search node): at 500 robots the first 3 to 5 steps timed out for it
-/// (BENCHMARKS.md, "Over DDS at scale").
+/// adapter to search node): at 500 robots the first 3 to 5 steps timed out for it, and
+/// none with this wait (`--no-parameter-services`; BENCHMARKS.md, "Over DDS at scale").
 pub const DEFAULT_SETTLE_S: f64 = 1.0;
 
 /// How the node advances the world.

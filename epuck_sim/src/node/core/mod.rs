@@ -36,6 +36,9 @@ pub struct Summary {
     pub all_connected_after_s: Option<f64>,
     /// Wall seconds spent in the start wait (`--wait-for-robots`).
     pub start_wait_s: f64,
+    /// Of those, wall seconds spent once the robots were connected, waiting for no new
+    /// match (`--settle-s`).
+    pub settle_s: f64,
     pub connected_at_start: usize,
     pub connected_at_end: usize,
     pub answers: u64,

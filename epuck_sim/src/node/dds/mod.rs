@@ -290,7 +290,9 @@ impl Run<'_> {
                     .await;
             }
             if !o.settle.is_zero() {
+                let settling = Instant::now();
                 self.settle(commands, stop, deadline).await;
+                self.summary.settle_s = settling.elapsed().as_secs_f64();
             }
         }
         if !o.start_delay.is_zero() {
