@@ -45,6 +45,8 @@ pub fn reader_qos(best_effort: bool) -> QosProfile {
 
 /// How often the discovery snapshot ([`Links`]) is taken while stepping.
 const LINKS_PERIOD: Duration = Duration::from_millis(100);
+/// Before step 0: how long the start wait takes commands between its checks.
+const START_POLL: Duration = Duration::from_millis(20);
 /// Most samples read from one `cmd_vel` reader per step outside the wait (a flood cannot
 /// stall the loop; the rest are read next step).
 const MAX_DRAIN: usize = 64;
@@ -286,7 +288,7 @@ impl Run<'_> {
                     ));
                     break;
                 }
-                self.take_commands_until(commands, Instant::now() + Duration::from_millis(20))
+                self.take_commands_until(commands, Instant::now() + START_POLL)
                     .await;
             }
             if !o.settle.is_zero() {
@@ -318,9 +320,10 @@ impl Run<'_> {
     /// or for a tenth of the time the robots took to connect if that is longer (or the
     /// start deadline, or a stop). In one process the robots count as connected as soon as
     /// their endpoints exist, while the participant may still be matching them
-    /// ([`super::settings::DEFAULT_SETTLE_S`]). What follows the last match (the first
-    /// HEARTBEAT and ACKNACK of each pair) grows with the swarm as the connection time
-    /// does: at 500 robots a quiet second still left step 0 late, five did not.
+    /// ([`super::settings::DEFAULT_SETTLE_S`]). What still runs after the last match
+    /// (probably the first HEARTBEAT and ACKNACK of each pair; not measured) grows with the
+    /// swarm as the connection time does: at 500 robots a quiet second still left step 0
+    /// late, five did not.
     async fn settle(
         &mut self,
         commands: &mut SelectAll<CommandStream<'_>>,
@@ -345,7 +348,7 @@ impl Run<'_> {
             if quiet_since.elapsed() >= settle || Instant::now() >= deadline || *stop.borrow() {
                 break;
             }
-            self.take_commands_until(commands, Instant::now() + Duration::from_millis(20))
+            self.take_commands_until(commands, Instant::now() + START_POLL)
                 .await;
         }
     }
