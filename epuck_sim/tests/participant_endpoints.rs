@@ -15,6 +15,12 @@
 //!   N writers and N readers of one topic are created. Counted as the UDP datagrams this
 //!   network namespace sends while the test's endpoints match.
 //!
+//! - A reader that matches a writer after the writer has sent still hears it, and one that
+//!   leaves is no longer offered its samples (the rustdds patch in
+//!   `third_party/rustdds/src/rtps/message_receiver.rs` caches which readers a writer's
+//!   samples go to and updates that list at each match made or ended). Best effort, so
+//!   nothing reaches a reader but through that list (no repairs addressed to it).
+//!
 //! Run inside the private network namespace:
 //! `tools/netns-run cargo test -p epuck_sim --features ros --test participant_endpoints`.
 
@@ -178,5 +184,84 @@ fn endpoints_cost_no_file_descriptors_and_all_match() {
                 }
             }
         }
+    });
+}
+
+/// Publish `sample` from `writer` every 50 ms until `reader` hears it (or 20 s pass).
+async fn heard_within(
+    writer: &ros2_client::Publisher<Twist>,
+    reader: &ros2_client::Subscription<Twist>,
+    sample: usize,
+) -> bool {
+    let mut stream = Box::pin(reader.async_stream());
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while Instant::now() < deadline {
+        writer.async_publish(numbered(sample)).await.unwrap();
+        let pause = tokio::time::sleep(Duration::from_millis(50));
+        tokio::pin!(pause);
+        loop {
+            tokio::select! {
+                _ = &mut pause => break,
+                Some(m) = stream.next() => {
+                    if m.expect("a decodable sample").0.linear.x as usize == sample {
+                        return true;
+                    }
+                }
+            }
+        }
+    }
+    false
+}
+
+#[test]
+fn readers_that_come_late_hear_a_writer_that_has_sent() {
+    require_private_netns();
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_time()
+        .build()
+        .unwrap();
+    rt.block_on(async {
+        let context = Context::with_options(ContextOptions::new().domain_id(DOMAIN + 1)).unwrap();
+        let mut node = context
+            .new_node(
+                NodeName::new("/", "late_readers").unwrap(),
+                NodeOptions::new().enable_rosout(false),
+            )
+            .unwrap();
+        let twist = MessageTypeName::new(Twist::PACKAGE, Twist::NAME);
+        let qos = epuck_interfaces::dds::best_effort_reader(10);
+        let topic = node
+            .create_topic(&Name::new("/", "late").unwrap(), twist, &qos)
+            .unwrap();
+        let writer = node
+            .create_publisher::<Twist>(&topic, Some(qos.clone()))
+            .unwrap();
+        let first = node
+            .create_subscription::<Twist>(&topic, Some(qos.clone()))
+            .unwrap();
+        assert!(
+            heard_within(&writer, &first, 1).await,
+            "the first reader never heard the writer"
+        );
+        // The writer has sent: which readers its samples go to is now known (and cached).
+        let second = node
+            .create_subscription::<Twist>(&topic, Some(qos.clone()))
+            .unwrap();
+        assert!(
+            heard_within(&writer, &second, 2).await,
+            "a reader created after the writer had sent never heard it"
+        );
+        drop(first);
+        let third = node
+            .create_subscription::<Twist>(&topic, Some(qos.clone()))
+            .unwrap();
+        assert!(
+            heard_within(&writer, &third, 3).await,
+            "a reader created after another left never heard the writer"
+        );
+        assert!(
+            heard_within(&writer, &second, 4).await,
+            "the second reader stopped hearing the writer when the first left"
+        );
     });
 }
