@@ -45,8 +45,13 @@ pub fn reader_qos(best_effort: bool) -> QosProfile {
 
 /// How often the discovery snapshot ([`Links`]) is taken while stepping.
 const LINKS_PERIOD: Duration = Duration::from_millis(100);
-/// Before step 0: how long the start wait takes commands between its checks.
+/// Before step 0: how long the start wait takes commands between its checks, at least.
 const START_POLL: Duration = Duration::from_millis(20);
+/// The start wait's checks take at most 1 / (1 + this) of the node's thread: a check copies
+/// every endpoint in the participant's discovery database, 25 000 of them in a 500-robot
+/// one-process launch, and checking every [`START_POLL`] then kept the thread busy, taking
+/// a core from the DDS threads that were matching the robots.
+const START_CHECK_SHARE: u32 = 10;
 /// Most samples read from one `cmd_vel` reader per step outside the wait (a flood cannot
 /// stall the loop; the rest are read next step).
 const MAX_DRAIN: usize = 64;
@@ -275,7 +280,9 @@ impl Run<'_> {
         if o.wait_for_robots > 0 {
             let deadline = wait_started + o.start_timeout;
             loop {
+                let checked = Instant::now();
                 self.refresh_links();
+                let check_cost = checked.elapsed();
                 let c = self.links.connected(&self.board);
                 if c >= o.wait_for_robots {
                     break;
@@ -288,7 +295,8 @@ impl Run<'_> {
                     ));
                     break;
                 }
-                self.take_commands_until(commands, Instant::now() + START_POLL)
+                let pause = START_POLL.max(check_cost * START_CHECK_SHARE);
+                self.take_commands_until(commands, Instant::now() + pause)
                     .await;
             }
             if !o.settle.is_zero() {
