@@ -31,6 +31,12 @@ pub enum DdsError {
     Node(String),
 }
 
+/// DDS participants one host can hold in one domain: RTPS's default port mapping (spec 2.5,
+/// 9.6.2.3: ports 7400 + 250·domain + 10 + 2·participant id) leaves room for participant
+/// ids 0 to 119 before the next domain's ports, and rustdds tries no more ("Could not find
+/// free ParticipantId").
+pub const MAX_PARTICIPANTS_PER_DOMAIN: usize = 120;
+
 /// Wraps a ros2-client error with what was being done.
 pub fn dds<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> DdsError + '_ {
     move |e| DdsError::Dds(format!("{what}: {e:?}"))

@@ -1120,6 +1120,19 @@ fn flags_a_command_would_ignore_are_refused_by_name() {
             vec!["--no-pinning applies to --processes per-robot only"],
         ),
         (
+            vec![
+                "launch",
+                "--processes",
+                "per-robot",
+                "--robots",
+                "120",
+                "--out",
+                out,
+            ],
+            1,
+            vec!["at most 119 robots", "got 120 robots", "--processes one"],
+        ),
+        (
             vec!["replay", out, "--start-timeout-s", "5"],
             1,
             vec!["--start-timeout-s bounds the wait of --wait-for-readers"],

@@ -124,6 +124,18 @@ pub fn launch(args: &LaunchArgs) -> Result<()> {
         );
     }
     let config = args.common.configuration()?;
+    // A participant per robot beside the launcher's, all on this host and domain.
+    let most = epuck_interfaces::dds::MAX_PARTICIPANTS_PER_DOMAIN - 1;
+    if args.processes == Processes::PerRobot && config.world.robots > most {
+        anyhow::bail!(
+            "--processes per-robot runs a DDS participant per robot beside the launcher's, and \
+             one host holds at most {} participants in a domain (RTPS's port mapping), so at \
+             most {most} robots (fewer if other DDS programs run here); got {} robots: use \
+             --processes one",
+            epuck_interfaces::dds::MAX_PARTICIPANTS_PER_DOMAIN,
+            config.world.robots
+        );
+    }
     let out = args.common.out_dir("launch", &config);
     let seconds = |name: &str, v: f64| {
         Duration::try_from_secs_f64(v)
