@@ -79,7 +79,8 @@ pub struct Options {
     pub mode: Mode,
     /// Real-time mode: simulated seconds per wall second.
     pub rate: f64,
-    /// Lockstep: wall time to wait for a step's commands.
+    /// Lockstep: wall time to wait for a step's commands (the first step's: up to
+    /// `start_timeout`).
     pub lockstep_timeout: Duration,
     /// Lockstep: stop waiting for a robot that missed this many steps in a row.
     pub give_up_after_steps: u32,
@@ -164,7 +165,8 @@ pub struct Args {
     #[arg(long, default_value_t = Options::default().rate)]
     pub rate: f64,
     /// Lockstep: wall milliseconds to wait for the commands of one step before stepping
-    /// with the last commands of the late robots.
+    /// with the last commands of the late robots (the first step waits up to the start
+    /// timeout).
     #[arg(long, default_value_t = DEFAULT_LOCKSTEP_TIMEOUT_MS)]
     pub lockstep_timeout_ms: u64,
     /// Lockstep: stop waiting for a robot that missed this many steps in a row (its

@@ -28,7 +28,8 @@ pub struct LaunchArgs {
     /// process (participant) per robot.
     #[arg(long, value_enum, default_value_t = Processes::One)]
     processes: Processes,
-    /// Lockstep: wall milliseconds the simulator waits for a step's commands.
+    /// Lockstep: wall milliseconds the simulator waits for a step's commands (for the first
+    /// step's, up to --start-timeout-s).
     #[arg(long, default_value_t = epuck_sim::node::settings::DEFAULT_LOCKSTEP_TIMEOUT_MS)]
     lockstep_timeout_ms: u64,
     /// Longest wait, in wall seconds, for every robot to connect before the first step.

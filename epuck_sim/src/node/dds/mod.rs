@@ -363,6 +363,12 @@ impl Run<'_> {
 
     /// Lockstep: wait until every awaited robot answered the step published at
     /// `published_at`, or the lockstep timeout. Returns how many robots were awaited.
+    ///
+    /// The first step of a run waits up to the start timeout instead: it is where what the
+    /// start has not finished shows. In a 500-robot one-process launch every search node
+    /// held its first observation for its adapter's first (latched) assignment and answered
+    /// after its 1-s parameter wait, and with the lockstep timeout step 0 was then late for
+    /// 477 robots in one of two runs; later steps are answered in milliseconds.
     async fn collect_lockstep(
         &mut self,
         commands: &mut SelectAll<CommandStream<'_>>,
@@ -373,7 +379,13 @@ impl Run<'_> {
         let links = &self.links;
         self.board.begin_step(|i| links.has_controller(i));
         let awaited = self.board.outstanding();
-        let deadline = tokio::time::Instant::now() + self.settings.options.lockstep_timeout;
+        let o = &self.settings.options;
+        let wait = if session.world().steps() == 0 {
+            o.lockstep_timeout.max(o.start_timeout)
+        } else {
+            o.lockstep_timeout
+        };
+        let deadline = tokio::time::Instant::now() + wait;
         while !self.board.complete() {
             tokio::select! {
                 item = commands.next() => match item {
@@ -381,7 +393,7 @@ impl Run<'_> {
                     None => break,
                 },
                 _ = tokio::time::sleep_until(deadline) => {
-                    report_timeout(self, session, awaited);
+                    report_timeout(self, session, awaited, wait);
                     break;
                 }
             }

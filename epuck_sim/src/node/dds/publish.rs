@@ -14,7 +14,12 @@ use crate::node::core::outbox::{self, StepInputs, StepMessage, StepTopic};
 use crate::node::core::session::Session;
 
 /// A lockstep step timed out: count it, and say which robots are no longer waited for.
-pub(super) fn report_timeout(run: &mut Run<'_>, session: &Session, awaited: usize) {
+pub(super) fn report_timeout(
+    run: &mut Run<'_>,
+    session: &Session,
+    awaited: usize,
+    waited: std::time::Duration,
+) {
     let mut gone = Vec::new();
     let late = run.board.time_out_reporting(&mut gone);
     let o = &run.settings.options;
@@ -38,7 +43,7 @@ pub(super) fn report_timeout(run: &mut Run<'_>, session: &Session, awaited: usiz
             format!(
                 "step {}: {late} of {awaited} robots late after {} ms; they keep their last command (timed-out steps so far: {timed_out})",
                 session.world().steps(),
-                o.lockstep_timeout.as_millis(),
+                waited.as_millis(),
             )
         });
     }
