@@ -31,7 +31,7 @@ use epuck_interfaces::msg::geometry_msgs::{Twist, Vector3};
 use futures::StreamExt;
 use futures::stream::SelectAll;
 use ros2_client::{
-    Context, ContextOptions, MessageTypeName, Name, NodeName, NodeOptions, QosProfile,
+    Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions, QosProfile,
 };
 use test_support::ros_env::require_private_netns;
 
@@ -77,6 +77,18 @@ fn qos() -> QosProfile {
     epuck_sim::node::dds::reader_qos(false)
 }
 
+/// A participant on `domain` with one node `name` (no rosout), to make endpoints in.
+fn test_node(domain: u16, name: &str) -> (Context, Node) {
+    let context = Context::with_options(ContextOptions::new().domain_id(domain)).unwrap();
+    let node = context
+        .new_node(
+            NodeName::new("/", name).unwrap(),
+            NodeOptions::new().enable_rosout(false),
+        )
+        .unwrap();
+    (context, node)
+}
+
 #[test]
 fn endpoints_cost_no_file_descriptors_and_all_match() {
     require_private_netns();
@@ -85,13 +97,7 @@ fn endpoints_cost_no_file_descriptors_and_all_match() {
         .build()
         .unwrap();
     rt.block_on(async {
-        let context = Context::with_options(ContextOptions::new().domain_id(DOMAIN)).unwrap();
-        let mut node = context
-            .new_node(
-                NodeName::new("/", "endpoints").unwrap(),
-                NodeOptions::new().enable_rosout(false),
-            )
-            .unwrap();
+        let (_context, mut node) = test_node(DOMAIN, "endpoints");
         let twist = MessageTypeName::new(Twist::PACKAGE, Twist::NAME);
         let before = open_files();
         let sent_before = udp_datagrams_sent();
@@ -221,13 +227,7 @@ fn readers_that_come_late_hear_a_writer_that_has_sent() {
         .build()
         .unwrap();
     rt.block_on(async {
-        let context = Context::with_options(ContextOptions::new().domain_id(DOMAIN + 1)).unwrap();
-        let mut node = context
-            .new_node(
-                NodeName::new("/", "late_readers").unwrap(),
-                NodeOptions::new().enable_rosout(false),
-            )
-            .unwrap();
+        let (_context, mut node) = test_node(DOMAIN + 1, "late_readers");
         let twist = MessageTypeName::new(Twist::PACKAGE, Twist::NAME);
         let qos = epuck_interfaces::dds::best_effort_reader(10);
         let topic = node
