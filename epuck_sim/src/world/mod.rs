@@ -29,8 +29,8 @@ pub use neighbours::RobotView;
 pub use targets::Target;
 
 use epuck_interfaces::robot::{
-    PROXIMITY_SENSORS, Pose2, ProximityReadings, ReportedBest, VelocityCommand, WheelSpeeds,
-    wrap_angle,
+    EpuckGeometry, PROXIMITY_SENSORS, Pose2, ProximityReadings, ReportedBest, VelocityCommand,
+    WheelSpeeds, wrap_angle,
 };
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
@@ -64,7 +64,8 @@ pub struct World {
     /// `(cos, sin)` of `heading`, kept in step with it: integration and the IR rays need
     /// them every step, and robots driving straight do not change them.
     heading_dir: Vec<(f64, f64)>,
-    wheels: Vec<WheelSpeeds>,
+    /// Each robot's last command and the wheel speeds and twist it gave.
+    drives: Vec<Drive>,
     intensity: Vec<f64>,
     /// What each robot shares over relative localisation when its controller says
     /// ([`World::set_shared_intensity`]); `None`: its latest sensed intensity.
@@ -170,13 +171,7 @@ impl World {
             y: vec![0.0; n],
             heading: vec![0.0; n],
             heading_dir: vec![(1.0, 0.0); n],
-            wheels: vec![
-                WheelSpeeds {
-                    left_rad_s: 0.0,
-                    right_rad_s: 0.0
-                };
-                n
-            ],
+            drives: vec![Drive::stopped(&config.geometry); n],
             intensity: vec![0.0; n],
             shared: vec![None; n],
             best: vec![ReportedBest::NONE; n],
@@ -221,15 +216,14 @@ impl World {
         let geometry = &self.config.geometry;
         let dt = self.config.control_step_s;
         for (i, &cmd) in commands.iter().enumerate() {
-            let wheels = geometry.wheel_speeds(cmd);
-            self.wheels[i] = wheels;
-            let twist = geometry.twist(wheels);
+            let drive = &mut self.drives[i];
+            drive.command(geometry, cmd);
             integrate(
                 &mut self.x[i],
                 &mut self.y[i],
                 &mut self.heading[i],
                 &mut self.heading_dir[i],
-                twist,
+                drive.twist,
                 dt,
             );
         }
@@ -294,7 +288,7 @@ impl World {
     }
 
     pub fn wheel_speeds(&self, i: usize) -> WheelSpeeds {
-        self.wheels[i]
+        self.drives[i].wheels
     }
 
     /// Move a robot (tests, scripted set-ups). The position is clamped into the arena.
@@ -317,6 +311,42 @@ impl World {
         self.targets[t] = target;
         self.rebuild_target_grid();
         self.sense();
+    }
+}
+
+/// A robot's last command and what the kinematics made of it. Robots repeat their command
+/// for most control steps (driving straight, turning at the turn speed), so the wheel
+/// speeds and twist (three divisions) are computed only when it changes. The command is
+/// compared bit for bit, so a repeated one gives exactly what computing again would (`-0.0`
+/// and `0.0` are different commands here, as they give different wheel speeds' signs).
+#[derive(Debug, Clone, Copy)]
+struct Drive {
+    command: VelocityCommand,
+    wheels: WheelSpeeds,
+    twist: VelocityCommand,
+}
+
+impl Drive {
+    fn stopped(geometry: &EpuckGeometry) -> Self {
+        let command = VelocityCommand::STOP;
+        let wheels = geometry.wheel_speeds(command);
+        Self {
+            command,
+            wheels,
+            twist: geometry.twist(wheels),
+        }
+    }
+
+    fn command(&mut self, geometry: &EpuckGeometry, command: VelocityCommand) {
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
+        if same(command.linear_m_s, self.command.linear_m_s)
+            && same(command.angular_rad_s, self.command.angular_rad_s)
+        {
+            return;
+        }
+        self.command = command;
+        self.wheels = geometry.wheel_speeds(command);
+        self.twist = geometry.twist(self.wheels);
     }
 }
 

@@ -3,9 +3,8 @@
 
 use rand::RngExt;
 
-use super::World;
+use super::{Drive, World};
 use crate::SimError;
-use epuck_interfaces::robot::WheelSpeeds;
 
 /// Placement attempts per robot before giving up.
 const PLACEMENT_ATTEMPTS: usize = 10_000;
@@ -61,10 +60,7 @@ impl World {
                 });
             }
         }
-        self.wheels.fill(WheelSpeeds {
-            left_rad_s: 0.0,
-            right_rad_s: 0.0,
-        });
+        self.drives.fill(Drive::stopped(&self.config.geometry));
         self.sense();
         Ok(())
     }

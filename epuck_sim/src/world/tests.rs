@@ -1,11 +1,14 @@
-//! The grid paths give the scan paths' answers, bit for bit: a crowded world stepped
-//! with and without grids stays identical, and so do its neighbour queries.
+//! The world's shortcuts change nothing but speed, bit for bit: a crowded world stepped
+//! with and without grids stays identical, and so do its neighbour queries; the IR rays
+//! skipped would have missed; a repeated command drives as a newly computed one.
 
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
 use super::*;
-use epuck_interfaces::robot::{NeighbourReading, NeighbourSensor, Pose2, VelocityCommand};
+use epuck_interfaces::robot::{
+    NeighbourReading, NeighbourSensor, Pose2, VelocityCommand, WheelSpeeds,
+};
 
 fn pair(robots: usize, targets: usize) -> (World, World) {
     let config = WorldConfig {
@@ -157,4 +160,63 @@ fn skipped_rays_miss() {
         robot_hits > 1000,
         "only {robot_hits} robot hits: not crowded enough"
     );
+}
+
+#[test]
+fn repeated_commands_drive_as_computed_ones() {
+    // The wheel speeds are kept from the last command while it repeats: they must be what
+    // the kinematics give for every command, bit for bit (0.0 and -0.0 differ in sign),
+    // and stopped wheels after the robots are placed again.
+    let config = WorldConfig {
+        robots: 3,
+        ..WorldConfig::default()
+    };
+    let geometry = config.geometry.clone();
+    let mut world = World::new(config, 1, 10.0, 11).unwrap();
+    let bits = |w: WheelSpeeds| (w.left_rad_s.to_bits(), w.right_rad_s.to_bits());
+    let command = |linear_m_s, angular_rad_s| VelocityCommand {
+        linear_m_s,
+        angular_rad_s,
+    };
+    let sequence = [
+        command(0.1, 0.0),
+        command(0.1, 0.0),
+        command(0.0, 0.0),
+        command(-0.0, 0.0),
+        command(-0.0, 0.0),
+        command(0.0, -0.0),
+        command(0.0, 2.0),
+        command(0.0, 2.0),
+        command(f64::NAN, 1.0),
+        command(f64::NAN, 1.0),
+        command(0.5, 40.0),
+    ];
+    for (step, &c) in sequence.iter().enumerate() {
+        world.step(&[c, sequence[0], c]).unwrap();
+        for (i, expected) in [(0, c), (1, sequence[0]), (2, c)] {
+            assert_eq!(
+                bits(world.wheel_speeds(i)),
+                bits(geometry.wheel_speeds(expected)),
+                "robot {i} at step {step}, command {expected:?}"
+            );
+        }
+    }
+    world.step(&[sequence[0]; 3]).unwrap();
+    world.place_robots().unwrap();
+    let stopped = bits(geometry.wheel_speeds(VelocityCommand::STOP));
+    for i in 0..3 {
+        assert_eq!(
+            bits(world.wheel_speeds(i)),
+            stopped,
+            "robot {i} placed again"
+        );
+    }
+    // The command from before the placement, again: its wheel speeds, not the stopped ones.
+    world.step(&[sequence[0]; 3]).unwrap();
+    for i in 0..3 {
+        assert_eq!(
+            bits(world.wheel_speeds(i)),
+            bits(geometry.wheel_speeds(sequence[0]))
+        );
+    }
 }
