@@ -232,9 +232,11 @@ impl Arena {
     }
 
     /// Does robot `i` run its control loop at world step `step` (not lost, not held by
-    /// its slowdown)?
+    /// its slowdown)? A robot that is not slowed is due at every step: checked first, as
+    /// the remainder is an integer division for every robot at every step.
     pub(super) fn due(&self, i: usize, step: u64) -> bool {
-        !self.lost[i] && step.is_multiple_of(self.period[i])
+        let period = self.period[i];
+        !self.lost[i] && (period == 1 || step.is_multiple_of(period))
     }
 
     /// One control step of every robot due at this world step: observe, record the
