@@ -5,10 +5,12 @@
 //! same seed. Starts DDS participants: run inside `tools/netns-run` (as `tools/test` does).
 
 use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
 
 use serde_json::Value;
 use test_support::launch_run::{column, report, rows, swarm};
-use test_support::ros_env::{require_private_netns, spawn_python};
+use test_support::ros_env::{collect, require_private_netns, spawn_python};
 
 /// The `swarm` binary the helpers of `test_support::launch_run` run.
 const SWARM: &str = env!("CARGO_BIN_EXE_swarm");
@@ -111,6 +113,8 @@ fn fail_and_compare(f: Faulty) {
         killed.iter().all(|k| lost.contains(k)),
         "lost {lost:?}, killed {killed:?}"
     );
+    // The launcher's own kills are faults, not processes that ended on their own.
+    assert_eq!(r["robot_processes_exited"], serde_json::json!([]), "{r}");
     if f.back_from.is_some() {
         let back = robots_of(&r["robots_rejoined"]);
         assert!(killed.iter().all(|k| back.contains(k)), "rejoined {back:?}");
@@ -195,6 +199,123 @@ fn per_robot_processes_killed_with_sigkill_leave_the_rest_adapting() {
         processes: "per-robot",
         domain: 45,
     });
+}
+
+/// A robot process that dies without the launcher killing it (SIGKILL from outside, as a
+/// crash or the OOM killer would) is reported at once, with the signal and where its
+/// output is, and listed in `launch.json`; the run goes on without it.
+#[test]
+fn a_robot_process_that_dies_on_its_own_is_reported() {
+    require_private_netns();
+    let domain = 43;
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let child = Command::new(SWARM)
+        .args([
+            "launch",
+            "--out",
+            out.to_str().unwrap(),
+            "--processes",
+            "per-robot",
+            "--robots",
+            "3",
+            "--iterations",
+            "10",
+            "--evaluation-s",
+            "8",
+            "--neighbourhood",
+            "lbest",
+            "--seed",
+            "11",
+            "--quiet",
+        ])
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start swarm launch");
+    let mut launch = KillOnDrop(Some(child));
+    let launcher = launch.0.as_ref().unwrap().id();
+    // Once two iterations are in, SIGKILL robot 1's process.
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while std::fs::read_to_string(out.join("iterations.csv")).map_or(0, |s| s.lines().count()) < 3 {
+        assert!(
+            Instant::now() < deadline,
+            "no iteration recorded after 60 s"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let victim = robot_process(launcher, 1).expect("robot 1's process");
+    // SAFETY: kill(2) on a process of this test's launch.
+    assert_eq!(
+        unsafe { libc::kill(victim as libc::pid_t, libc::SIGKILL) },
+        0
+    );
+    let output = collect(
+        launch.0.take().unwrap(),
+        Duration::from_secs(120),
+        "swarm launch",
+    );
+    assert!(
+        output.status.success(),
+        "{}\n{}",
+        output.stdout,
+        output.stderr
+    );
+    let said = format!("{}{}", output.stdout, output.stderr);
+    assert!(
+        said.contains("robot 1's process ended on its own")
+            && said.contains("SIGKILL")
+            && said.contains("robot_1.log"),
+        "{said}"
+    );
+    let r = report(&out);
+    let exited = r["robot_processes_exited"].as_array().unwrap();
+    assert_eq!(exited.len(), 1, "{r}");
+    assert_eq!(exited[0]["robot"], 1);
+    assert!(
+        exited[0]["status"].as_str().unwrap().contains("SIGKILL"),
+        "{r}"
+    );
+    assert_eq!(robots_of(&r["robots_lost"]), vec![1], "{r}");
+    assert_eq!(rows(&out).len(), 10, "every iteration is recorded");
+    println!("robot 1 killed from outside: {}", exited[0]);
+}
+
+/// The child of `parent` that runs `swarm robot --robot-id <robot>`, from `/proc`.
+fn robot_process(parent: u32, robot: usize) -> Option<u32> {
+    let id = robot.to_string();
+    std::fs::read_dir("/proc").ok()?.flatten().find_map(|e| {
+        let pid: u32 = e.file_name().to_str()?.parse().ok()?;
+        let stat = std::fs::read_to_string(e.path().join("stat")).ok()?;
+        // `pid (comm) state ppid ...`: the fields after the last `)`.
+        let ppid: u32 = stat
+            .rsplit(')')
+            .next()?
+            .split_whitespace()
+            .nth(1)?
+            .parse()
+            .ok()?;
+        let cmdline = std::fs::read(e.path().join("cmdline")).ok()?;
+        let args: Vec<&[u8]> = cmdline.split(|&b| b == 0).collect();
+        let is_robot = args
+            .windows(2)
+            .any(|w| w[0] == b"--robot-id" && w[1] == id.as_bytes());
+        (ppid == parent && is_robot).then_some(pid)
+    })
+}
+
+/// A child process killed if the test ends before it does.
+struct KillOnDrop(Option<std::process::Child>);
+
+impl Drop for KillOnDrop {
+    fn drop(&mut self) {
+        if let Some(c) = self.0.as_mut() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
 }
 
 /// A stranger on the swarm's topics (rclpy, no credentials) sends particle states that

@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use super::faults::{FailRobots, FaultEvent, FaultPlan};
 use super::options::Processes;
-use super::watch::Watched;
+use super::watch::{ExitedRobot, Watched};
 use crate::recording::dds::RecordSummary;
 
 /// Totals over the robots' nodes (one-process launches; per-robot processes log their own).
@@ -94,6 +94,9 @@ pub struct LaunchReport {
     pub robots_rejoined: Vec<epuck_sim::node::RobotEvent>,
     /// Rows of `iterations.csv` with fewer robots than the swarm (its `robots` column).
     pub iterations_missing_robots: u64,
+    /// Robot processes that ended while the launch ran without the launcher stopping them
+    /// (per-robot launches; `--fail-robots`' kills are in `fault_injection`).
+    pub robot_processes_exited: Vec<ExitedRobot>,
     /// What `--fail-robots` did.
     pub fault_injection: Option<FaultReport>,
     /// What `--record` recorded.
@@ -136,6 +139,7 @@ impl LaunchReport {
             robots_lost,
             robots_rejoined,
             iterations_missing_robots: watched.missing_robots,
+            robot_processes_exited: watched.exited_robots,
             fault_injection: faults.map(|p| FaultReport {
                 spec: p.spec(),
                 robots: p.robots().to_vec(),

@@ -3,7 +3,7 @@
 //! robot`), started, killed and restarted ([`super::faults`]) and stopped in one place.
 
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context as _, Result};
@@ -127,6 +127,28 @@ impl<'a> RobotNodes<'a> {
         }
     }
 
+    /// Robot processes that have ended on their own since the last call (a crash, a start
+    /// refused, a kill from outside), taken out of the launch as a killed robot is; the
+    /// robots `--fail-robots` kills are not among them. One-process nodes never are: a
+    /// node's error ends its task and is reported at the end.
+    pub(super) fn exited(&mut self) -> Vec<(usize, ExitStatus)> {
+        let mut ended = Vec::new();
+        for (i, slot) in self.children.iter_mut().enumerate() {
+            if let Some(c) = slot
+                && let Ok(Some(status)) = c.try_wait()
+            {
+                *slot = None;
+                ended.push((i, status));
+            }
+        }
+        ended
+    }
+
+    /// Where robot `i`'s process writes its output (per-robot launches).
+    pub(super) fn log_path(&self, i: usize) -> std::path::PathBuf {
+        robot_log(&self.options.out.join("logs"), i)
+    }
+
     pub(super) fn apply(&mut self, action: &FaultAction) -> Result<()> {
         match action {
             FaultAction::Kill(robots) => robots.iter().for_each(|&i| self.kill(i)),
@@ -173,7 +195,7 @@ fn spawn_robot(
     logs: &Path,
     robot: &RobotOptions,
 ) -> Result<Child> {
-    let log = logs.join(format!("robot_{i}.log"));
+    let log = robot_log(logs, i);
     // Appended to: a robot restarted by fault injection continues its log (`--force`
     // removes old logs, so a new run starts with none).
     let file = std::fs::OpenOptions::new()
@@ -207,6 +229,10 @@ fn spawn_robot(
         .stderr(err)
         .spawn()
         .with_context(|| format!("starting robot {i}'s process"))
+}
+
+fn robot_log(logs: &Path, i: usize) -> std::path::PathBuf {
+    logs.join(format!("robot_{i}.log"))
 }
 
 /// The child gets SIGKILL when the launcher dies, however it dies (`kill -9` included):

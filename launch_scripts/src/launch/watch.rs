@@ -3,6 +3,7 @@
 //! `iterations.csv` ([`Monitor`]), shows progress and applies `--fail-robots` when due.
 
 use std::collections::BTreeMap;
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
@@ -13,6 +14,7 @@ use epuck_interfaces::ros_log::{LogSettings, NodeLog};
 use futures::StreamExt;
 use indicatif::ProgressBar;
 use ros2_client::Context;
+use serde::Serialize;
 
 use super::faults::FaultPlan;
 use super::monitor::Monitor;
@@ -30,6 +32,17 @@ pub(super) struct Watched {
     pub interrupted: bool,
     pub ignored: BTreeMap<&'static str, u64>,
     pub missing_robots: u64,
+    pub exited_robots: Vec<ExitedRobot>,
+}
+
+/// A robot process that ended while the launch ran, without the launcher stopping it.
+#[derive(Debug, Clone, Serialize)]
+pub struct ExitedRobot {
+    pub robot: usize,
+    /// As the OS reported it (`exit status: 1`, `signal: 9 (SIGKILL)`).
+    pub status: String,
+    /// Wall seconds from the launch's start until the launcher noticed.
+    pub after_s: f64,
 }
 
 /// Where the launcher's rows go: `iterations.csv`, `summary.json`, the terminal.
@@ -48,6 +61,7 @@ struct LauncherNode<'a> {
     monitor: Monitor,
     log: NodeLog,
     ignored: BTreeMap<&'static str, u64>,
+    exited: Vec<ExitedRobot>,
     rows: Rows<'a>,
 }
 
@@ -93,6 +107,7 @@ pub(super) async fn watch_run(
         monitor: Monitor::new(config.clone())?,
         log,
         ignored: BTreeMap::new(),
+        exited: Vec::new(),
         rows,
     };
     let mut sim_done_at: Option<Instant> = None;
@@ -136,6 +151,9 @@ pub(super) async fn watch_run(
                         break;
                     }
                 }
+                for (robot, status) in robots.exited() {
+                    launcher.robot_exited(robot, status, &robots.log_path(robot));
+                }
                 launcher.show_progress();
             }
         }
@@ -176,6 +194,24 @@ impl LauncherNode<'_> {
                     .warn(|| format!("particle state ignored ({n} so far): {e}"));
             }
         }
+    }
+
+    /// Say at once that robot `robot`'s process has ended (above the progress bar, even
+    /// with `--quiet`, and to /rosout), and keep it for `launch.json`. The launch goes on:
+    /// the simulator treats the robot as lost once its lockstep timeout passes.
+    fn robot_exited(&mut self, robot: usize, status: std::process::ExitStatus, log: &Path) {
+        let after_s = self.rows.started.elapsed().as_secs_f64();
+        let line = format!(
+            "swarm launch: robot {robot}'s process ended on its own after {after_s:.1} s ({status}); its output is in {}",
+            log.display()
+        );
+        self.log.warn(|| line.clone());
+        println_above(self.rows.bar, line);
+        self.exited.push(ExitedRobot {
+            robot,
+            status: status.to_string(),
+            after_s,
+        });
     }
 
     fn show_progress(&self) {
@@ -265,6 +301,7 @@ impl LauncherNode<'_> {
             interrupted,
             ignored: self.ignored,
             missing_robots: self.monitor.rows_missing_robots(),
+            exited_robots: self.exited,
         })
     }
 }
