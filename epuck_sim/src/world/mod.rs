@@ -215,17 +215,15 @@ impl World {
         }
         let geometry = &self.config.geometry;
         let dt = self.config.control_step_s;
-        for (i, &cmd) in commands.iter().enumerate() {
-            let drive = &mut self.drives[i];
+        // Zipped rather than indexed: no bounds checks in the loop every robot runs every step.
+        let poses = self.x.iter_mut().zip(&mut self.y).zip(&mut self.heading);
+        let drives = commands
+            .iter()
+            .zip(&mut self.drives)
+            .zip(&mut self.heading_dir);
+        for (((x, y), heading), ((&cmd, drive), dir)) in poses.zip(drives) {
             drive.command(geometry, cmd);
-            integrate(
-                &mut self.x[i],
-                &mut self.y[i],
-                &mut self.heading[i],
-                &mut self.heading_dir[i],
-                drive.twist,
-                dt,
-            );
+            integrate(x, y, heading, dir, drive.twist, dt);
         }
         let reach = self.sensor_reach_m() + BROAD_PHASE_MARGIN_M;
         self.broad_phase.update(&self.x, &self.y, reach);

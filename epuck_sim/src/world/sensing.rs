@@ -17,10 +17,12 @@ impl World {
         }
         let emission = &self.config.emission;
         let ranged = emission.sensing_range_m.zip(self.target_grid.as_ref());
-        for i in 0..self.x.len() {
+        // Zipped rather than indexed: no bounds checks in the loop every robot runs every step.
+        let places = self.x.iter().zip(&self.y);
+        let readings = self.intensity.iter_mut().zip(self.best.iter_mut());
+        for ((&x, &y), (intensity, best)) in places.zip(readings) {
             let noise: f64 = self.rng.sample(StandardNormal);
             let mut sum = (noise * emission.noise_sigma).abs();
-            let (x, y) = (self.x[i], self.y[i]);
             match ranged {
                 // Only the targets within range, from the grid's cells around the robot.
                 Some((range, grid)) => {
@@ -46,9 +48,9 @@ impl World {
                 // The fitness meter caps its samples itself.
                 IntensityCap::FitnessOnly => sum,
             };
-            self.intensity[i] = sensed;
-            if sensed > self.best[i].intensity {
-                self.best[i] = ReportedBest {
+            *intensity = sensed;
+            if sensed > best.intensity {
+                *best = ReportedBest {
                     x_m: x,
                     y_m: y,
                     intensity: sensed,
