@@ -327,10 +327,10 @@ impl SearchController {
     /// The neighbour sensor is queried only at a step end without intensity gain; at most
     /// one random number is drawn, and only when a random bearing is chosen.
     pub fn step(&mut self, obs: &Observation, rng: &mut dyn Rng) -> VelocityCommand {
-        if !(pose_is_finite(&obs.pose)
-            && obs.intensity.is_finite()
-            && obs.proximity.iter().all(|p| p.is_finite()))
-        {
+        // Every reading checked without stopping at the first bad one: the common all-finite
+        // case then needs no branch per reading.
+        let proximity_finite = obs.proximity.iter().fold(true, |ok, p| ok & p.is_finite());
+        if !(pose_is_finite(&obs.pose) && obs.intensity.is_finite() && proximity_finite) {
             self.stats.invalid_observations += 1;
             return VelocityCommand::STOP;
         }
@@ -525,9 +525,10 @@ impl SearchController {
         // when something is there (the same sums, in the same order).
         let threshold = self.config.obstacle_threshold;
         let sides = proximity.iter().zip(&self.sensor_sides);
-        let blocked = sides
-            .clone()
-            .any(|(&reading, &side)| side != SensorSide::Rear && reading > threshold);
+        // Without stopping at the first: no branch per sensor in the common clear case.
+        let blocked = sides.clone().fold(false, |seen, (&reading, &side)| {
+            seen | (side != SensorSide::Rear && reading > threshold)
+        });
         if !blocked {
             return None;
         }
