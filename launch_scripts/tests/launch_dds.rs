@@ -7,7 +7,7 @@ use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use serde_json::Value;
-use test_support::launch_run::{report, rows, swarm};
+use test_support::launch_run::{children_of, report, rows, swarm};
 use test_support::ros_env::{require_private_netns, script, venv};
 
 /// The `swarm` binary the helpers of `test_support::launch_run` run.
@@ -314,23 +314,6 @@ fn gone(pid: u32) -> bool {
         stat.rsplit_once(')')
             .is_some_and(|(_, rest)| rest.trim_start().starts_with('Z'))
     })
-}
-
-/// The processes whose parent is `pid`.
-fn children_of(pid: u32) -> Vec<u32> {
-    std::fs::read_dir("/proc")
-        .unwrap()
-        .filter_map(|e| e.ok()?.file_name().to_str()?.parse::<u32>().ok())
-        .filter(|&p| {
-            std::fs::read_to_string(format!("/proc/{p}/stat")).is_ok_and(|stat| {
-                stat.rsplit_once(')').and_then(|(_, rest)| {
-                    rest.split_whitespace()
-                        .nth(1)
-                        .map(|ppid| ppid == pid.to_string())
-                }) == Some(true)
-            })
-        })
-        .collect()
 }
 
 /// `kill -9` of a per-robot launcher leaves no robot process behind (issue #10).

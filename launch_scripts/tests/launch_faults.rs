@@ -9,7 +9,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
-use test_support::launch_run::{column, report, rows, swarm};
+use test_support::launch_run::{children_of, column, report, rows, swarm};
 use test_support::ros_env::{collect, require_private_netns, spawn_python};
 
 /// The `swarm` binary the helpers of `test_support::launch_run` run.
@@ -285,26 +285,14 @@ fn a_robot_process_that_dies_on_its_own_is_reported() {
     println!("robot 1 killed from outside: {}", exited[0]);
 }
 
-/// The child of `parent` that runs `swarm robot --robot-id <robot>`, from `/proc`.
+/// The child of `parent` that runs `swarm robot --robot-id <robot>`.
 fn robot_process(parent: u32, robot: usize) -> Option<u32> {
     let id = robot.to_string();
-    std::fs::read_dir("/proc").ok()?.flatten().find_map(|e| {
-        let pid: u32 = e.file_name().to_str()?.parse().ok()?;
-        let stat = std::fs::read_to_string(e.path().join("stat")).ok()?;
-        // `pid (comm) state ppid ...`: the fields after the last `)`.
-        let ppid: u32 = stat
-            .rsplit(')')
-            .next()?
-            .split_whitespace()
-            .nth(1)?
-            .parse()
-            .ok()?;
-        let cmdline = std::fs::read(e.path().join("cmdline")).ok()?;
+    children_of(parent).into_iter().find(|pid| {
+        let cmdline = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
         let args: Vec<&[u8]> = cmdline.split(|&b| b == 0).collect();
-        let is_robot = args
-            .windows(2)
-            .any(|w| w[0] == b"--robot-id" && w[1] == id.as_bytes());
-        (ppid == parent && is_robot).then_some(pid)
+        args.windows(2)
+            .any(|w| w[0] == b"--robot-id" && w[1] == id.as_bytes())
     })
 }
 

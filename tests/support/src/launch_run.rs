@@ -46,3 +46,20 @@ pub fn report(dir: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("launch.json")).expect("launch.json"))
         .expect("launch.json is JSON")
 }
+
+/// The processes whose parent is `pid` (from `/proc`): a per-robot launcher's robots.
+pub fn children_of(pid: u32) -> Vec<u32> {
+    std::fs::read_dir("/proc")
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().to_str()?.parse::<u32>().ok())
+        .filter(|&p| {
+            std::fs::read_to_string(format!("/proc/{p}/stat")).is_ok_and(|stat| {
+                stat.rsplit_once(')').and_then(|(_, rest)| {
+                    rest.split_whitespace()
+                        .nth(1)
+                        .map(|ppid| ppid == pid.to_string())
+                }) == Some(true)
+            })
+        })
+        .collect()
+}
